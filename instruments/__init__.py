@@ -1,0 +1,1 @@
+"""Instrument panel (rerun): h-V corridor, footprint, attitude."""

@@ -1,0 +1,1 @@
+"""Operator console: scripted, keyboard and joystick command input."""

@@ -1,0 +1,102 @@
+"""Commands in force and how set / step / ramp change them (product.md, Contracts: Commands).
+
+`set` is absolute, `step` adds to the value in force, `ramp` moves toward a target at a rate
+held constant within an integration step. Values are radians inside.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from sim_server.dynamics.frames import wrap_pi
+
+AXES = ("alpha", "beta", "bank")
+_RANGES_DEG = {"alpha": (-10.0, 50.0), "beta": (-20.0, 20.0), "bank": (-180.0, 180.0)}
+RANGES_RAD = {k: (math.radians(a), math.radians(b)) for k, (a, b) in _RANGES_DEG.items()}
+MAX_RATE_RAD_S = math.radians(20.0)
+
+
+@dataclass
+class Ramp:
+    target_rad: float
+    rate_rad_s: float
+
+
+@dataclass
+class AppliedCommand:
+    """A command as applied at a frame boundary (what sessions record)."""
+    frame: int
+    kind: str
+    op: str = "set"
+    value_rad: float = 0.0
+    rate_rad_s: float = 0.0
+    mode: str = ""
+    id: str = ""
+    origin: str = ""
+
+    def to_record(self) -> dict:
+        return {"frame": self.frame, "kind": self.kind, "op": self.op,
+                "value_deg": math.degrees(self.value_rad),
+                "rate_deg_s": math.degrees(self.rate_rad_s), "mode": self.mode,
+                "id": self.id, "origin": self.origin}
+
+
+@dataclass
+class CommandState:
+    alpha_rad: float
+    beta_rad: float
+    bank_rad: float
+    guidance_mode: str = "manual"
+    ramps: dict = field(default_factory=dict)      # axis -> Ramp
+
+    def copy(self) -> "CommandState":
+        return CommandState(self.alpha_rad, self.beta_rad, self.bank_rad, self.guidance_mode,
+                            {k: Ramp(r.target_rad, r.rate_rad_s) for k, r in self.ramps.items()})
+
+    def as_tuple(self) -> tuple[float, float, float]:
+        return (self.alpha_rad, self.beta_rad, self.bank_rad)
+
+    def get(self, axis: str) -> float:
+        return getattr(self, axis + "_rad")
+
+    def _put(self, axis: str, value: float) -> None:
+        if axis == "bank":
+            value = wrap_pi(value)
+        else:
+            lo, hi = RANGES_RAD[axis]
+            value = min(max(value, lo), hi)
+        setattr(self, axis + "_rad", value)
+
+    def apply(self, kind: str, op: str, value_rad: float, rate_rad_s: float = 0.0,
+              mode: str = "") -> None:
+        if kind == "mode":
+            self.guidance_mode = mode
+            return
+        if kind not in AXES:
+            return
+        self.ramps.pop(kind, None)
+        if op == "set":
+            self._put(kind, value_rad)
+        elif op == "step":
+            self._put(kind, self.get(kind) + value_rad)
+        elif op == "ramp":
+            self.ramps[kind] = Ramp(value_rad, rate_rad_s)
+
+    def advance(self, h_s: float) -> None:
+        """Move active ramps by one integration step of h_s."""
+        if not self.ramps:
+            return
+        done = []
+        for axis, ramp in self.ramps.items():
+            cur = self.get(axis)
+            diff = ramp.target_rad - cur
+            if axis == "bank":
+                diff = wrap_pi(diff)
+            d = ramp.rate_rad_s * h_s
+            if abs(diff) <= d:
+                self._put(axis, ramp.target_rad)
+                done.append(axis)
+            else:
+                self._put(axis, cur + (d if diff > 0.0 else -d))
+        for axis in done:
+            del self.ramps[axis]

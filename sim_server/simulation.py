@@ -1,0 +1,323 @@
+"""The one stepping core: every driver (fast time, wall clock, replay) advances a `Simulation`.
+
+A frame is `steps_per_frame` RK4 steps; frame k's sim time comes from integers (product.md,
+Contracts: Time). Commands are applied only at frame boundaries and are held for every RK4
+stage of the steps that follow (reentry-model.md 10, [REC] command timing). The core owns no
+clock, no I/O and no network: drivers call `apply_command` and `step_frame`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from sim_server.commands import AppliedCommand, CommandState
+from sim_server.dynamics import initial, production, report12
+from sim_server.dynamics.rk4 import rk4_step
+from sim_server.outputs import derived_outputs
+from sim_server.scenario.model import Scenario
+from sim_server.stepgrid import StepGrid
+
+
+@dataclass
+class Event:
+    kind: str
+    frame: int
+    t_s: float
+    data: dict = field(default_factory=dict)
+
+    def to_record(self) -> dict:
+        return {"kind": self.kind, "frame": self.frame, "t_s": self.t_s, "data": self.data}
+
+
+@dataclass
+class Snapshot:
+    """Everything needed to continue bit-identically (the core's whole mutable state)."""
+    y: list
+    step_index: int
+    frame: int
+    epoch: int
+    cmd: CommandState
+    pending: list
+    detector: tuple
+    ended: bool
+    end_reason: str
+    events: list
+    last_command: dict | None
+
+
+def steps_per_frame(scenario: Scenario) -> int:
+    integ = scenario.integration
+    if integ.fine_dt_s is not None or scenario.model.formulation == "report_12state":
+        return 1
+    spf = 1.0 / (integ.frame_rate_hz * integ.dt_s)
+    n = round(spf)
+    if n < 1 or abs(spf - n) > 1e-9 * max(1.0, spf):
+        raise ValueError(f"frame rate {integ.frame_rate_hz} Hz with dt {integ.dt_s} s gives "
+                         f"{spf:g} steps per frame; expected a whole number")
+    return n
+
+
+class Simulation:
+    """A scenario being flown. Deterministic: the same inputs give the same bits."""
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = scenario
+        m = scenario.model
+        if m.formulation == "production":
+            self._f = production.make_derivative(m, scenario.vehicle, scenario.controller)
+            self._y0 = initial.production_state(scenario.initial, m)
+        elif m.formulation == "report_12state":
+            self._f = report12.make_derivative(m, scenario.vehicle, scenario.controller)
+            self._y0 = initial.report12_state(scenario.initial, m)
+        else:
+            raise ValueError(f"unknown formulation {m.formulation!r}")
+        self.grid = StepGrid.from_integration(scenario.integration)
+        self.steps_per_frame = steps_per_frame(scenario)
+        self.epoch = 0
+        self._schedule = self._build_schedule()
+        self.reset(new_epoch=False)
+
+    # ----- set-up --------------------------------------------------------------------------
+    def _build_schedule(self):
+        timed, by_event = [], []
+        for i, c in enumerate(self.scenario.commands):
+            if c.at_event is not None:
+                by_event.append((c.at_event, i, c))
+            else:
+                frame = self.frame_at_or_after(c.at_sim_time_s)
+                timed.append((frame, i, c))
+        timed.sort(key=lambda e: (e[0], e[1]))
+        return timed, by_event
+
+    def frame_at_or_after(self, t_s: float) -> int:
+        """The first frame whose time is >= t_s."""
+        k = self.grid.first_step_at_or_after(t_s)
+        spf = self.steps_per_frame
+        return -(-k // spf)
+
+    def reset(self, new_epoch: bool = True) -> None:
+        ic = self.scenario.initial
+        self.y = list(self._y0)
+        self.step_index = 0
+        self.frame = 0
+        if new_epoch:
+            self.epoch += 1
+        self.cmd = CommandState(ic.alpha_rad, ic.beta_rad, ic.bank_rad)
+        timed, by_event = self._schedule
+        # pending: (frame, order, command) still to apply; event-triggered ones wait for events
+        self.pending = [(fr, i, c) for fr, i, c in timed]
+        self.event_pending = list(by_event)
+        self.ended = False
+        self.end_reason = ""
+        self.events: list[Event] = []
+        self.last_command: dict | None = None
+        self.applied: list[AppliedCommand] = []
+        # altitude-extremum detector: (h two samples ago, previous sample (t, y, cmd), flags)
+        self._prev = None
+        self._prev2_alt = None
+        self._found_min = False
+        self._found_max = False
+        self.lat0_rad = ic.latitude_rad
+        self.lon0_rad = ic.longitude_rad
+        self.end_last_above: dict | None = None
+        self.end_crossing: dict | None = None
+
+    # ----- time ----------------------------------------------------------------------------
+    @property
+    def t_s(self) -> float:
+        return self.grid.time(self.step_index)
+
+    def frame_time(self, frame: int) -> float:
+        return self.grid.time(frame * self.steps_per_frame)
+
+    # ----- commands ------------------------------------------------------------------------
+    def apply_command(self, kind: str, op: str = "set", value_rad: float = 0.0,
+                      rate_rad_s: float = 0.0, mode: str = "", id: str = "",
+                      origin: str = "") -> AppliedCommand:
+        """Apply a command now, at the current frame boundary."""
+        rec = AppliedCommand(self.frame, kind, op, value_rad, rate_rad_s, mode, id, origin)
+        if kind == "abort":
+            self._end("abort", {"origin": origin, "id": id})
+        else:
+            self.cmd.apply(kind, op, value_rad, rate_rad_s, mode)
+        self.applied.append(rec)
+        self.last_command = {"id": id, "origin": origin, "frame": self.frame, "kind": kind}
+        self.events.append(Event("command_applied", self.frame, self.t_s, rec.to_record()))
+        return rec
+
+    def _apply_due(self) -> None:
+        while self.pending and self.pending[0][0] <= self.frame:
+            _fr, i, c = self.pending.pop(0)
+            self.apply_command(c.kind, c.op, c.value_rad, c.rate_rad_s, c.mode,
+                               id=f"scenario-{i}", origin=c.origin)
+
+    def _event_fired(self, name: str) -> None:
+        still = []
+        for ev_name, i, c in self.event_pending:
+            if ev_name == name:
+                # due at the next frame boundary after the detection
+                self.pending.append((self.frame + 1, i, c))
+            else:
+                still.append((ev_name, i, c))
+        self.event_pending = still
+        self.pending.sort(key=lambda e: (e[0], e[1]))
+
+    # ----- stepping ------------------------------------------------------------------------
+    def step_frame(self) -> bool:
+        """Advance one frame. Returns False once the run has ended (nothing more steps)."""
+        if self.ended:
+            return False
+        self._apply_due()
+        if self.ended:
+            return False
+        for _ in range(self.steps_per_frame):
+            self._step_once()
+            if self.ended:
+                break
+        self.frame = -(-self.step_index // self.steps_per_frame)
+        return not self.ended
+
+    def _step_once(self) -> None:
+        k = self.step_index
+        t = self.grid.time(k)
+        h = self.grid.step(k)
+        cmd = self.cmd.as_tuple()
+        y_prev = self.y
+        y = rk4_step(self._f, t, y_prev, h, cmd)
+        if self.scenario.model.formulation == "production":
+            # keep the quaternion on the unit sphere (RK4 does not preserve the norm)
+            n = math.sqrt(y[6] * y[6] + y[7] * y[7] + y[8] * y[8] + y[9] * y[9])
+            y[6] /= n
+            y[7] /= n
+            y[8] /= n
+            y[9] /= n
+        self.y = y
+        self.step_index = k + 1
+        self.cmd.advance(h)
+        self._detect(t, y_prev, cmd)
+
+    def altitude_ft(self, y=None) -> float:
+        y = self.y if y is None else y
+        if self.scenario.model.formulation == "report_12state":
+            return y[9]
+        return math.sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]) - self.scenario.model.radius_ft
+
+    def _detect(self, t_prev: float, y_prev: list, cmd_prev: tuple) -> None:
+        """Events on the step grid: first altitude minimum/maximum, stop conditions."""
+        t = self.grid.time(self.step_index)
+        alt = self.altitude_ft()
+        prev = self._prev
+        if prev is not None and self._prev2_alt is not None:
+            p_t, p_y, p_cmd, p_alt = prev
+            if not self._found_min and p_alt < self._prev2_alt and alt >= p_alt:
+                self._found_min = True
+                out = self.outputs_at(p_t, p_y, p_cmd)
+                self.events.append(Event("first_altitude_minimum", self.frame, p_t, out))
+                self._event_fired("first_altitude_minimum")
+            elif self._found_min and not self._found_max and p_alt > self._prev2_alt and alt <= p_alt:
+                self._found_max = True
+                out = self.outputs_at(p_t, p_y, p_cmd)
+                self.events.append(Event("first_altitude_maximum", self.frame, p_t, out))
+                self._event_fired("first_altitude_maximum")
+        self._prev2_alt = prev[3] if prev is not None else self.altitude_ft(y_prev)
+        self._prev = (t, self.y, self.cmd.as_tuple(), alt)
+
+        stop = self.scenario.stop
+        if stop.altitude_below_ft is not None and alt < stop.altitude_below_ft:
+            above = self.outputs_at(t_prev, y_prev, cmd_prev)
+            below = self.outputs_at(t, self.y, self.cmd.as_tuple())
+            self.end_last_above = above
+            self.end_crossing = _interpolate_crossing(above, below, stop.altitude_below_ft)
+            self._end("altitude_below", {"last_above": above, "crossing": self.end_crossing})
+        elif alt < 0.0:
+            self._end("ground_contact", self.outputs_at(t, self.y, self.cmd.as_tuple()))
+        elif stop.time_s is not None and t >= stop.time_s - 1e-9:
+            self._end("time", self.outputs_at(t, self.y, self.cmd.as_tuple()))
+        elif t >= stop.max_time_s - 1e-9:
+            self._end("max_time", self.outputs_at(t, self.y, self.cmd.as_tuple()))
+
+    def _end(self, reason: str, data: dict) -> None:
+        if self.ended:
+            return
+        self.ended = True
+        self.end_reason = reason
+        self.events.append(Event("end", self.frame, self.t_s, {"reason": reason, **data}))
+
+    # ----- outputs -------------------------------------------------------------------------
+    def outputs_at(self, t: float, y, cmd) -> dict:
+        raw: dict = {}
+        self._f(t, y, cmd, raw)
+        return derived_outputs(raw, y, self.scenario, cmd, self.lat0_rad, self.lon0_rad)
+
+    def outputs(self) -> dict:
+        out = self.outputs_at(self.t_s, self.y, self.cmd.as_tuple())
+        out["frame"] = self.frame
+        out["epoch"] = self.epoch
+        out["guidance_mode"] = self.cmd.guidance_mode
+        return out
+
+    def event(self, kind: str) -> Event | None:
+        for e in self.events:
+            if e.kind == kind:
+                return e
+        return None
+
+    # ----- snapshots -----------------------------------------------------------------------
+    def snapshot(self) -> Snapshot:
+        return Snapshot(list(self.y), self.step_index, self.frame, self.epoch, self.cmd.copy(),
+                        list(self.pending),
+                        (self._prev, self._prev2_alt, self._found_min, self._found_max,
+                         list(self.event_pending)),
+                        self.ended, self.end_reason, list(self.events),
+                        dict(self.last_command) if self.last_command else None)
+
+    def restore(self, s: Snapshot, new_epoch: bool = True) -> None:
+        self.y = list(s.y)
+        self.step_index = s.step_index
+        self.frame = s.frame
+        self.epoch = self.epoch + 1 if new_epoch else s.epoch
+        self.cmd = s.cmd.copy()
+        self.pending = list(s.pending)
+        prev, prev2, fmin, fmax, evp = s.detector
+        self._prev, self._prev2_alt, self._found_min, self._found_max = prev, prev2, fmin, fmax
+        self.event_pending = list(evp)
+        self.ended, self.end_reason = s.ended, s.end_reason
+        self.events = list(s.events)
+        self.last_command = dict(s.last_command) if s.last_command else None
+
+
+def _interpolate_crossing(above: dict, below: dict, alt_ft: float) -> dict:
+    """Linear interpolation of every numeric output to the altitude crossing."""
+    h0, h1 = above["alt_ft"], below["alt_ft"]
+    w = (h0 - alt_ft) / (h0 - h1) if h0 != h1 else 0.0
+    out = {}
+    for k, a in above.items():
+        b = below.get(k)
+        if isinstance(a, float) and isinstance(b, float):
+            if k in ("heading_deg", "yaw_deg", "lon_deg", "bank_deg", "roll_deg"):
+                d = (b - a + 180.0) % 360.0 - 180.0
+                v = a + w * d
+                out[k] = v % 360.0 if k in ("heading_deg", "yaw_deg") else v
+            else:
+                out[k] = a + w * (b - a)
+        else:
+            out[k] = a
+    out["alt_ft"] = alt_ft
+    return out
+
+
+def fly(scenario: Scenario, sample_every_s: float | None = None):
+    """Fly a scenario as fast as possible. Returns (simulation, samples)."""
+    sim = Simulation(scenario)
+    samples = []
+    next_sample = 0.0
+    if sample_every_s is not None:
+        samples.append(sim.outputs())
+        next_sample = sample_every_s
+    while sim.step_frame():
+        if sample_every_s is not None and sim.t_s >= next_sample - 1e-9:
+            samples.append(sim.outputs())
+            next_sample += sample_every_s
+    if sample_every_s is not None:
+        samples.append(sim.outputs())
+    return sim, samples
