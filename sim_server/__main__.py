@@ -1,0 +1,3 @@
+from sim_server.cli.main import main
+
+raise SystemExit(main())

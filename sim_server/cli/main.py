@@ -1,0 +1,58 @@
+"""`udoftt`: the one entry point. Each subcommand lives in its own module under sim_server.cli.
+
+Exit codes (product.md): 0 success, 1 a verification or replay mismatch, 2 bad input, 3 a
+runtime failure the user can act on. Bad input never prints a traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from sim_server.cli.errors import UserError
+from sim_server.version import __version__
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):          # usage errors: one line, exit 2
+        self.print_usage(sys.stderr)
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from sim_server.cli import run_cmd, verify_cmd
+
+    p = _Parser(prog="udoftt", description="Re-entry and boost flight-simulator server "
+                "(NAVTRADEVCEN 801A, 1962; Martinsen, 1968).")
+    p.add_argument("--version", action="version", version=f"udoftt {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for mod in (run_cmd, verify_cmd):
+        mod.add_parser(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    from sim_server.scenario.loader import ScenarioError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except ScenarioError as e:
+        print(f"udoftt: {e}", file=sys.stderr)
+        return 2
+    except UserError as e:
+        print(f"udoftt: {e}", file=sys.stderr)
+        return e.code
+    except KeyboardInterrupt:
+        print("udoftt: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

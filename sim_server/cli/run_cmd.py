@@ -1,0 +1,132 @@
+"""`udoftt run SCENARIO`: fly as fast as possible and print the Table 5.1 event table."""
+from __future__ import annotations
+
+import csv
+import math
+import sys
+
+from sim_server.scenario.loader import load_scenario, resolved_document
+from sim_server.simulation import Simulation
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("run", help="fly a scenario as fast as possible and print its events",
+                       description="Fly a scenario in fast time. Prints the Table 5.1 events: "
+                       "first altitude minimum and maximum and the end (last point above the "
+                       "stop altitude, and the interpolated crossing).")
+    p.add_argument("scenario", help="shipped scenario name (case3) or path to a .toml file")
+    p.add_argument("--dt", type=float, metavar="S", help="integration step in seconds "
+                   "(the frame rate becomes 1/dt if the scenario's rate does not fit)")
+    p.add_argument("--out", metavar="FILE", help="write the time history (.csv or .msgpack)")
+    p.add_argument("--every", type=float, default=1.0, metavar="S",
+                   help="time-history sample interval for --out .csv (default 1 s)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario value, e.g. --set model.rotation=false")
+    p.set_defaults(func=run)
+
+
+EVENT_COLUMNS = (("h, ft", "alt_ft", "{:,.0f}"), ("V_E, ft/s", "v_rel_ft_s", "{:,.0f}"),
+                 ("gamma, deg", "gamma_deg", "{:+.4f}"), ("q, psf", "qbar_psf", "{:.1f}"),
+                 ("Q, BTU/ft2 s", "heat_btu_ft2_s", "{:.0f}"), ("lat, deg", "lat_deg", "{:+.2f}"),
+                 ("lon, deg", "lon_deg", "{:+.2f}"), ("psi_T, deg", "heading_deg", "{:.2f}"),
+                 ("t, s", "t_s", "{:,.1f}"), ("range, n.mi.", "range_nmi", "{:,.0f}"))
+
+
+def event_table(sim: Simulation) -> list[str]:
+    rows = []
+    for label, kind in (("first minimum", "first_altitude_minimum"),
+                        ("first maximum", "first_altitude_maximum")):
+        e = sim.event(kind)
+        if e is not None:
+            rows.append((label, e.data))
+    if sim.end_last_above is not None:
+        rows.append(("end (last above)", sim.end_last_above))
+        rows.append(("end (crossing)", sim.end_crossing))
+    else:
+        rows.append((f"end ({sim.end_reason})", sim.outputs()))
+    head = f"{'':18}" + "".join(f"{c[0]:>14}" for c in EVENT_COLUMNS)
+    lines = [head]
+    for label, o in rows:
+        lines.append(f"{label:18}" + "".join(f"{fmt.format(o[key]):>14}" for _, key, fmt in EVENT_COLUMNS))
+    return lines
+
+
+def _flatten(o: dict) -> dict:
+    flat = {}
+    for k, v in o.items():
+        if isinstance(v, (list, tuple)):
+            suffixes = ("x", "y", "z") if len(v) == 3 else tuple(str(i) for i in range(len(v)))
+            for s, x in zip(suffixes, v):
+                flat[f"{k}_{s}"] = x
+        elif isinstance(v, (int, float, str)):
+            flat[k] = v
+    return flat
+
+
+def run(args) -> int:
+    from sim_server.cli.errors import UserError
+
+    overrides = list(args.set)
+    if args.dt is not None:
+        if not (math.isfinite(args.dt) and 1e-4 <= args.dt <= 10.0):
+            raise UserError(f"--dt: expected 1e-4 .. 10 s, got {args.dt}")
+        rate = load_scenario(args.scenario, overrides).integration.frame_rate_hz
+        spf = 1.0 / (rate * args.dt)
+        overrides.append(f'integration.dt="{args.dt!r} s"')
+        if not (abs(spf - round(spf)) < 1e-9 and round(spf) >= 1):
+            overrides.append(f'integration.frame_rate="{1.0 / args.dt!r} Hz"')
+    sc = load_scenario(args.scenario, overrides)
+    doc = resolved_document(args.scenario, overrides)
+    out = args.out
+    if out and not (out.endswith(".csv") or out.endswith(".msgpack")):
+        raise UserError(f"--out {out}: expected a file name ending in .csv or .msgpack")
+    if args.every <= 0 or not math.isfinite(args.every):
+        raise UserError(f"--every: expected a positive number of seconds, got {args.every}")
+
+    try:
+        sim = Simulation(sc)
+    except ValueError as e:
+        raise UserError(f"{sc.source_path or sc.name}: {e}") from None
+    recorder = None
+    if out and out.endswith(".msgpack"):
+        from sim_server.session.writer import SessionWriter
+        try:
+            recorder = SessionWriter.create(out, sc, sim, driver="run", doc=doc)
+        except OSError as e:
+            raise UserError(f"--out {out}: {e.strerror}", code=3) from None
+    rows = []
+    if out and out.endswith(".csv"):
+        rows.append(_flatten(sim.outputs()))
+    next_t = args.every
+    while sim.step_frame():
+        if recorder is not None:
+            recorder.after_frame(sim)
+        if rows and sim.t_s >= next_t - 1e-9:
+            rows.append(_flatten(sim.outputs()))
+            while next_t <= sim.t_s + 1e-9:
+                next_t += args.every
+    if recorder is not None:
+        recorder.after_frame(sim)
+        recorder.close(sim)
+    if rows:
+        rows.append(_flatten(sim.outputs()))
+        try:
+            with open(out, "w", newline="") as fh:
+                w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()), extrasaction="ignore")
+                w.writeheader()
+                w.writerows(rows)
+        except OSError as e:
+            raise UserError(f"--out {out}: {e.strerror}", code=3) from None
+
+    m = sc.model
+    print(f"{sc.name}: {sc.title}")
+    print(f"model: {m.formulation}, {m.shape} R0 {m.radius_ft:,.0f} ft, rotation "
+          f"{'on' if m.rotation else 'off'}, gravity {m.gravity}, atmosphere {m.atmosphere}"
+          + (f", simplifications {', '.join(m.simplifications)}" if m.simplifications else "")
+          + (", omit_transport_vertical" if m.omit_transport_vertical else ""))
+    print(f"dt {sc.integration.dt_s:g} s, {sim.step_index:,} steps, ended: {sim.end_reason}")
+    print()
+    for line in event_table(sim):
+        print(line)
+    sys.stdout.flush()
+    return 0

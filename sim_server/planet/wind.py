@@ -1,0 +1,72 @@
+"""Wind models: the velocity of the air mass relative to the rotating Earth, in NED.
+
+Every function returns (north_ft_s, east_ft_s, down_ft_s), the air mass's own
+velocity: a wind "from the west" moves the air toward the east, so east > 0
+(checkcases.md section 4). The air-relative velocity is v_air = v_earth - w_ned.
+
+Pure functions on scalar floats, ``math`` only (product.md, Determinism).
+"""
+
+import math
+
+
+def wind_constant_ned(alt_ft, north_ft_s, east_ft_s, down_ft_s):
+    """Uniform wind (NESC case 7: 20 ft/s from the west is (0, 20, 0)).
+
+    ``alt_ft`` is ignored; it is there so every wind model is called the same way.
+    """
+    return (north_ft_s, east_ft_s, down_ft_s)
+
+
+def wind_profile_ned(alt_ft, profile):
+    """Wind interpolated linearly in altitude from a table.
+
+    ``profile`` is a tuple of (alt_ft, north_ft_s, east_ft_s, down_ft_s) rows in
+    strictly ascending altitude. Between rows the components are interpolated
+    linearly; below the first row and above the last the end row is held. NESC
+    case 8 (from the west, -20 ft/s at sea level to 70 ft/s at 30,000 ft) is
+    ((0.0, 0.0, -20.0, 0.0), (30000.0, 0.0, 70.0, 0.0)).
+    Altitude here is height above the ellipsoid (checkcases.md section 11.8: no
+    geoid is modelled). Raises ValueError for an empty profile.
+    """
+    n_rows = len(profile)
+    if n_rows == 0:
+        raise ValueError("wind profile is empty")
+    first = profile[0]
+    if alt_ft <= first[0]:
+        return (first[1], first[2], first[3])
+    last = profile[n_rows - 1]
+    if alt_ft >= last[0]:
+        return (last[1], last[2], last[3])
+    # Bisection for the row below: lo has alt <= alt_ft < alt of hi.
+    lo = 0
+    hi = n_rows - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if profile[mid][0] <= alt_ft:
+            lo = mid
+        else:
+            hi = mid
+    r0 = profile[lo]
+    r1 = profile[hi]
+    s = (alt_ft - r0[0]) / (r1[0] - r0[0])
+    return (r0[1] + s * (r1[1] - r0[1]),
+            r0[2] + s * (r1[2] - r0[2]),
+            r0[3] + s * (r1[3] - r0[3]))
+
+
+def wind_navtradevcen_1962(alt_ft, lat_rad):
+    """Mean winter westerly of NAVTRADEVCEN 801A (reentry-model.md section 3.4, Eq. 2.14).
+
+    W_E = [30 + 17,280/(144 + (35 - 0.001 h)^4) + 300,000/(1,500 + (20 - 0.0001 h)^4)]
+    * |sin 2 lat| ft/s with h in ft; W_N = W_D = 0. The 4/4 reading of the OCR's
+    exponents is used (about 154 ft/s at 35,000 ft, the jet stream, and 230 ft/s at
+    200,000 ft, as the report's text describes). Always westerly, both hemispheres.
+    """
+    d1 = 35.0 - 0.001 * alt_ft
+    d1 *= d1
+    d2 = 20.0 - 0.0001 * alt_ft
+    d2 *= d2
+    w_e = (30.0 + 17280.0 / (144.0 + d1 * d1) + 300000.0 / (1500.0 + d2 * d2)) \
+        * abs(math.sin(2.0 * lat_rad))
+    return (0.0, w_e, 0.0)

@@ -1,0 +1,17 @@
+"""Session files: append-only msgpack records (product.md, Session files).
+
+Every record is a map with a `type`: header | command | control | state | event | trailer.
+The header carries everything needed to re-fly the session: the full scenario text, the
+resolved scenario document (extends followed, overrides applied), dt and frame rate.
+"""
+from __future__ import annotations
+
+FORMAT_VERSION = 1
+READABLE_VERSIONS = (1,)
+RECORD_TYPES = ("header", "command", "control", "state", "event", "trailer")
+# Fields that differ between two flights of the same inputs by design: not compared on replay.
+NOT_COMPARED = ("wall_time_s", "speed", "stats", "every")
+
+
+class SessionError(Exception):
+    """A session file that cannot be used: one line naming the file and the problem."""

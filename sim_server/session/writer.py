@@ -1,0 +1,119 @@
+"""Write a session file while a simulation flies: header, commands, states, events, trailer."""
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import time
+from dataclasses import asdict
+
+import msgpack
+
+from sim_server.session.format import FORMAT_VERSION
+from sim_server.version import __version__
+
+
+def _plain(obj):
+    """msgpack-safe copy: tuples -> lists, dataclasses -> dicts."""
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    return obj
+
+
+class SessionWriter:
+    """Append-only writer; flushed to disk at least once per `flush_every_s` of wall time."""
+
+    def __init__(self, path: str, fh, state_every_frames: int, flush_every_s: float = 1.0):
+        self.path = path
+        self._fh = fh
+        self._pk = msgpack.Packer(use_bin_type=True)
+        self.state_every_frames = max(1, state_every_frames)
+        self.flush_every_s = flush_every_s
+        self._last_flush = time.monotonic()
+        self._n_commands = 0
+        self._n_events = 0
+        self._last_state_key = None
+        self.records = 0
+
+    @classmethod
+    def create(cls, path, scenario, sim, driver: str, doc: dict | None = None,
+               sim_id: str | None = None, state_rate_hz: float = 10.0, parent: str | None = None,
+               extra: dict | None = None) -> "SessionWriter":
+        d = os.path.dirname(os.path.abspath(path))
+        os.makedirs(d, exist_ok=True)
+        fh = open(path, "wb")
+        frame_dt = sim.frame_time(1)
+        every = max(1, round(1.0 / (state_rate_hz * frame_dt))) if state_rate_hz > 0 else 1
+        w = cls(str(path), fh, every)
+        w.write({
+            "type": "header", "format_version": FORMAT_VERSION, "software_version": __version__,
+            "driver": driver, "sim_id": sim_id or scenario.name, "scenario_name": scenario.name,
+            "scenario_text": scenario.source_text, "scenario_path": scenario.source_path,
+            "scenario_doc": _plain(doc) if doc is not None else None,
+            "model_options": _plain(asdict(scenario.model)),
+            "dt_s": scenario.integration.dt_s, "frame_rate_hz": scenario.integration.frame_rate_hz,
+            "steps_per_frame": sim.steps_per_frame, "state_every_frames": every,
+            "start_wall_time_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(),
+            "parent": parent, **(extra or {}),
+        })
+        w.write_state(sim)
+        w.flush()
+        return w
+
+    def write(self, rec: dict) -> None:
+        self._fh.write(self._pk.pack(rec))
+        self.records += 1
+
+    def flush(self) -> None:
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+        self._last_flush = time.monotonic()
+
+    def write_state(self, sim, extra: dict | None = None) -> None:
+        key = (sim.epoch, sim.frame)
+        if key == self._last_state_key:
+            return
+        self._last_state_key = key
+        rec = {"type": "state", **_plain(sim.outputs())}
+        rec["run_state"] = "ended" if sim.ended else rec.get("run_state", "running")
+        if extra:
+            rec.update(extra)
+        self.write(rec)
+
+    def write_control(self, action: str, frame: int, epoch: int, data: dict | None = None) -> None:
+        self.write({"type": "control", "action": action, "frame": frame, "epoch": epoch,
+                    "data": _plain(data or {})})
+
+    def after_frame(self, sim, extra: dict | None = None) -> None:
+        """Record what the frame produced: applied commands, events, and the state at its rate."""
+        applied = sim.applied
+        while self._n_commands < len(applied):
+            c = applied[self._n_commands]
+            self.write({"type": "command", "epoch": sim.epoch, **c.to_record()})
+            self._n_commands += 1
+        events = sim.events
+        if self._n_events > len(events):        # reset or restore replaced the list
+            self._n_events = 0
+        while self._n_events < len(events):
+            e = events[self._n_events]
+            self.write({"type": "event", "epoch": sim.epoch, **_plain(e.to_record())})
+            self._n_events += 1
+        if sim.frame % self.state_every_frames == 0 or sim.ended:
+            self.write_state(sim, extra)
+        if time.monotonic() - self._last_flush >= self.flush_every_s:
+            self.flush()
+
+    def sync_after_reset(self, sim) -> None:
+        """After reset/restore the core's lists start anew."""
+        self._n_commands = len(sim.applied)
+        self._n_events = len(sim.events)
+
+    def close(self, sim, summary: dict | None = None) -> None:
+        end = sim.outputs()
+        self.write({"type": "trailer", "frames": sim.frame, "epoch": sim.epoch,
+                    "end_reason": sim.end_reason, "end_state": _plain(end),
+                    "events": len(sim.events), "commands": len(sim.applied),
+                    **_plain(summary or {})})
+        self.flush()
+        self._fh.close()

@@ -1,0 +1,22 @@
+"""Shared fixtures: the verification run is computed once per test session."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def udoftt(*args, check=False, timeout=600, cwd=None, env=None):
+    """Run the real CLI in a subprocess (the console script's module)."""
+    return subprocess.run([sys.executable, "-m", "sim_server", *args], capture_output=True,
+                          text=True, timeout=timeout, check=check, cwd=cwd or REPO, env=env)
+
+
+@pytest.fixture(scope="session")
+def seed_report():
+    from sim_server.verify.seed import run_seed
+    return run_seed()
