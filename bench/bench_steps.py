@@ -34,8 +34,11 @@ def bench_udoftt(sim_seconds: float) -> tuple[float, int]:
 
 
 def bench_jsbsim() -> tuple[float, int]:
+    import tempfile
+
     import jsbsim
 
+    os.chdir(tempfile.mkdtemp(prefix="jsbsim-bench-"))   # the ball script writes BallOut.csv here
     fdm = jsbsim.FGFDMExec(None)
     fdm.set_debug_level(0)
     fdm.load_script("scripts/ball.xml")
