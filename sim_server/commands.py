@@ -22,6 +22,18 @@ class Ramp:
     rate_rad_s: float
 
 
+@dataclass(frozen=True)
+class PendingCommand:
+    """A command waiting for its frame (from a scenario schedule, a script or a client)."""
+    kind: str
+    op: str = "set"
+    value_rad: float = 0.0
+    rate_rad_s: float = 0.0
+    mode: str = ""
+    id: str = ""
+    origin: str = ""
+
+
 @dataclass
 class AppliedCommand:
     """A command as applied at a frame boundary (what sessions record)."""

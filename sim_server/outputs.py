@@ -12,6 +12,10 @@ from sim_server.scenario.model import Scenario
 
 NMI_FT = 6076.1          # the report's nautical mile (13.4.9)
 _D = math.degrees
+# Extra quantities a derivative may provide (the generic rigid body does), passed through as is.
+PASS_THROUGH = ("pos_eci_ft", "vel_eci_ft_s", "wind_ned_ft_s", "local_gravity_ft_s2",
+                "temperature_r", "pressure_psf", "aero_force_body_lbf", "aero_moment_body_ft_lbf",
+                "climb_rate_ft_s")
 
 
 def great_circle_rad(lat1: float, lon1: float, lat2: float, lon2: float) -> float:
@@ -47,12 +51,14 @@ def derived_outputs(raw: dict, y, scenario: Scenario, cmd, lat0_rad: float,
     r_ft = raw["r_ft"]
     cl_, sl_ = math.cos(lat), math.sin(lat)
     pos_ecef = (r_ft * cl_ * math.cos(lon), r_ft * cl_ * math.sin(lon), r_ft * sl_)
+    if "pos_ecef_ft" in raw:             # exact position (geodetic latitude on the ellipsoid)
+        pos_ecef = tuple(raw["pos_ecef_ft"])
     th = omega * t
     pos_eci = (math.cos(th) * pos_ecef[0] - math.sin(th) * pos_ecef[1],
                math.sin(th) * pos_ecef[0] + math.cos(th) * pos_ecef[1], pos_ecef[2])
     rng = great_circle_rad(lat0_rad, lon0_rad, lat, lon)
     n_b = tuple(qbar * c / ws for c in (cx, cy, cz))
-    return {
+    result = {
         "t_s": t,
         "alt_ft": raw["alt_ft"],
         "lat_deg": _D(lat), "lon_deg": _D(lon),
@@ -83,3 +89,8 @@ def derived_outputs(raw: dict, y, scenario: Scenario, cmd, lat0_rad: float,
         "alpha_cmd_deg": _D(cmd[0]), "beta_cmd_deg": _D(cmd[1]), "bank_cmd_deg": _D(cmd[2]),
         "range_nmi": rng * r0 / NMI_FT,
     }
+    for key in PASS_THROUGH:
+        if key in raw and raw[key] is not None:
+            value = raw[key]
+            result[key] = list(value) if isinstance(value, tuple) else value
+    return result

@@ -10,11 +10,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from sim_server.commands import AppliedCommand, CommandState
-from sim_server.dynamics import initial, production, report12
+from sim_server.commands import AppliedCommand, CommandState, PendingCommand
+from sim_server.dynamics import initial, production, report12, rigid_body
 from sim_server.dynamics.rk4 import rk4_step
 from sim_server.outputs import derived_outputs
-from sim_server.scenario.model import Scenario
+from sim_server.scenario.model import GenericVehicle, Scenario
 from sim_server.stepgrid import StepGrid
 
 
@@ -63,7 +63,11 @@ class Simulation:
     def __init__(self, scenario: Scenario):
         self.scenario = scenario
         m = scenario.model
-        if m.formulation == "production":
+        if isinstance(scenario.vehicle, GenericVehicle):
+            # the NESC rigid body: same state layout as production (ECI, quaternion)
+            self._f = rigid_body.make_derivative(m, scenario.vehicle, scenario.controller)
+            self._y0 = rigid_body.initial_state(scenario.initial, m)
+        elif m.formulation == "production":
             self._f = production.make_derivative(m, scenario.vehicle, scenario.controller)
             self._y0 = initial.production_state(scenario.initial, m)
         elif m.formulation == "report_12state":
@@ -81,11 +85,13 @@ class Simulation:
     def _build_schedule(self):
         timed, by_event = [], []
         for i, c in enumerate(self.scenario.commands):
+            pc = PendingCommand(c.kind, c.op, c.value_rad, c.rate_rad_s, c.mode,
+                                f"scenario-{i}", c.origin)
             if c.at_event is not None:
-                by_event.append((c.at_event, i, c))
+                by_event.append((c.at_event, i, pc))
             else:
                 frame = self.frame_at_or_after(c.at_sim_time_s)
-                timed.append((frame, i, c))
+                timed.append((frame, i, pc))
         timed.sort(key=lambda e: (e[0], e[1]))
         return timed, by_event
 
@@ -121,6 +127,8 @@ class Simulation:
         self.lon0_rad = ic.longitude_rad
         self.end_last_above: dict | None = None
         self.end_crossing: dict | None = None
+        self._seq = len(self.scenario.commands)
+        self._apply_due()                  # commands due at frame 0 are in force from frame 0
 
     # ----- time ----------------------------------------------------------------------------
     @property
@@ -146,10 +154,21 @@ class Simulation:
         return rec
 
     def _apply_due(self) -> None:
-        while self.pending and self.pending[0][0] <= self.frame:
-            _fr, i, c = self.pending.pop(0)
-            self.apply_command(c.kind, c.op, c.value_rad, c.rate_rad_s, c.mode,
-                               id=f"scenario-{i}", origin=c.origin)
+        while self.pending and self.pending[0][0] <= self.frame and not self.ended:
+            _fr, _i, c = self.pending.pop(0)
+            self.apply_command(c.kind, c.op, c.value_rad, c.rate_rad_s, c.mode, id=c.id,
+                               origin=c.origin)
+
+    def schedule_command(self, frame: int, command: PendingCommand) -> int:
+        """Queue a command for `frame` (>= the current frame); at the current frame it is
+        applied at once, since the core is always at a frame boundary between calls."""
+        if frame < self.frame:
+            raise ValueError(f"frame {frame} is in the past (now {self.frame})")
+        self._seq += 1
+        self.pending.append((frame, self._seq, command))
+        self.pending.sort(key=lambda e: (e[0], e[1]))
+        self._apply_due()
+        return frame
 
     def _event_fired(self, name: str) -> None:
         still = []
@@ -167,14 +186,14 @@ class Simulation:
         """Advance one frame. Returns False once the run has ended (nothing more steps)."""
         if self.ended:
             return False
-        self._apply_due()
-        if self.ended:
-            return False
         for _ in range(self.steps_per_frame):
             self._step_once()
             if self.ended:
                 break
         self.frame = -(-self.step_index // self.steps_per_frame)
+        # the new boundary: commands due at this frame take effect before the next step, so
+        # state frame k already shows the commands in force from k on
+        self._apply_due()
         return not self.ended
 
     def _step_once(self) -> None:
@@ -200,6 +219,8 @@ class Simulation:
         y = self.y if y is None else y
         if self.scenario.model.formulation == "report_12state":
             return y[9]
+        if self.scenario.model.shape == "wgs84":
+            return rigid_body.geodetic_altitude_ft(self.scenario.model, y)
         return math.sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]) - self.scenario.model.radius_ft
 
     def _detect(self, t_prev: float, y_prev: list, cmd_prev: tuple) -> None:

@@ -33,13 +33,15 @@ def test_scheduled_command_applies_exactly_at_its_frame():
     sc = load_scenario("case3")
     sim = Simulation(sc)
     assert sim.pending[0][0] == 18_500            # 185 s at 100 Hz, one step per frame
-    while sim.frame < 18_500:
+    while sim.frame < 18_499:
         sim.step_frame()
-    assert sim.cmd.bank_rad == 0.0                 # not yet: applied at the start of the next frame
+    assert sim.cmd.bank_rad == 0.0                 # not yet
     sim.step_frame()
+    # at the 185 s boundary: in force for every RK4 stage of the steps that follow
+    assert sim.frame == 18_500 and sim.t_s == 185.0
     assert sim.cmd.bank_rad == pytest.approx(D(45))
     assert sim.applied[0].frame == 18_500
-    assert sim.t_s == pytest.approx(185.01)
+    assert sim.outputs()["bank_cmd_deg"] == pytest.approx(45.0)
 
 
 def test_snapshot_restore_continues_bit_identically():

@@ -20,13 +20,13 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from sim_server.cli import run_cmd, verify_cmd
+    from sim_server.cli import run_cmd, serve_cmd, verify_cmd
 
     p = _Parser(prog="udoftt", description="Re-entry and boost flight-simulator server "
                 "(NAVTRADEVCEN 801A, 1962; Martinsen, 1968).")
     p.add_argument("--version", action="version", version=f"udoftt {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for mod in (run_cmd, verify_cmd):
+    for mod in (run_cmd, verify_cmd, serve_cmd):
         mod.add_parser(sub)
     return p
 

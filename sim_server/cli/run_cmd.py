@@ -6,6 +6,7 @@ import math
 import sys
 
 from sim_server.scenario.loader import load_scenario, resolved_document
+from sim_server.scenario.model import GenericVehicle
 from sim_server.simulation import Simulation
 
 
@@ -63,6 +64,17 @@ def _flatten(o: dict) -> dict:
     return flat
 
 
+def _csv_row(sim: Simulation) -> dict:
+    """One CSV row; NESC (generic-vehicle) scenarios also get the S-119 columns of
+    checkcases.md 9.4 (altitudeMsl_ft, ...), so the file compares column for column."""
+    o = sim.outputs()
+    row = _flatten(o)
+    if isinstance(sim.scenario.vehicle, GenericVehicle):
+        from sim_server.verify.nesc_columns import nesc_columns
+        row.update(nesc_columns(o))
+    return row
+
+
 def run(args) -> int:
     from sim_server.cli.errors import UserError
 
@@ -96,20 +108,20 @@ def run(args) -> int:
             raise UserError(f"--out {out}: {e.strerror}", code=3) from None
     rows = []
     if out and out.endswith(".csv"):
-        rows.append(_flatten(sim.outputs()))
+        rows.append(_csv_row(sim))
     next_t = args.every
     while sim.step_frame():
         if recorder is not None:
             recorder.after_frame(sim)
         if rows and sim.t_s >= next_t - 1e-9:
-            rows.append(_flatten(sim.outputs()))
+            rows.append(_csv_row(sim))
             while next_t <= sim.t_s + 1e-9:
                 next_t += args.every
     if recorder is not None:
         recorder.after_frame(sim)
         recorder.close(sim)
     if rows:
-        rows.append(_flatten(sim.outputs()))
+        rows.append(_csv_row(sim))
         try:
             with open(out, "w", newline="") as fh:
                 w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()), extrasaction="ignore")
@@ -120,7 +132,8 @@ def run(args) -> int:
 
     m = sc.model
     print(f"{sc.name}: {sc.title}")
-    print(f"model: {m.formulation}, {m.shape} R0 {m.radius_ft:,.0f} ft, rotation "
+    shape = "wgs84" if m.shape == "wgs84" else f"{m.shape} R0 {m.radius_ft:,.0f} ft"
+    print(f"model: {m.formulation}, {shape}, rotation "
           f"{'on' if m.rotation else 'off'}, gravity {m.gravity}, atmosphere {m.atmosphere}"
           + (f", simplifications {', '.join(m.simplifications)}" if m.simplifications else "")
           + (", omit_transport_vertical" if m.omit_transport_vertical else ""))

@@ -15,6 +15,9 @@ def add_parser(sub) -> None:
     p.add_argument("--docs", default="docs/validation", metavar="DIR",
                    help="where to write the markdown report and plots (default docs/validation)")
     p.add_argument("--no-plots", action="store_true", help="skip the plots")
+    p.add_argument("--data", metavar="DIR",
+                   help="nesc: folder of the NESC reference trajectories (default: "
+                   "$UDOFTT_NESC_DATA, ../shared/data/nesc, else the tests' 1-s copy)")
     p.set_defaults(func=run)
 
 
@@ -26,6 +29,8 @@ def run(args) -> int:
     for what in todo:
         if what == "seed":
             failed |= _seed(args)
+        elif what == "nesc":
+            failed |= _nesc(args)
         else:
             raise UserError(f"verify {what}: not available in this build yet", code=3)
     return 1 if failed else 0
@@ -48,3 +53,28 @@ def _seed(args) -> bool:
     md = write_seed_report(rep, Path(args.docs), plots=not args.no_plots)
     print(f"wrote {md}")
     return n_fail > 0
+
+
+def _nesc(args) -> bool:
+    from sim_server.cli.errors import UserError
+    from sim_server.verify import nesc
+
+    data = getattr(args, "data", None)
+    if data is not None and not nesc.cases_with_data(Path(data)):
+        raise UserError(f"--data {data}: no NESC case folders (Atmos_NN_*/Atmos_NN_sim_KK.csv) "
+                        "found there")
+    tty = sys.stderr.isatty()
+    try:
+        rep = nesc.run_nesc(data, progress=(lambda m: print(f"\r{m:40}", end="", file=sys.stderr))
+                            if tty else None)
+    except FileNotFoundError as e:
+        raise UserError(f"verify nesc: {e}; pass --data DIR", code=3) from None
+    if tty:
+        print("\r" + " " * 40 + "\r", end="", file=sys.stderr)
+    for line in nesc.format_lines(rep):
+        print(line)
+    n_fail = sum(not c.passed for c in rep.cases)
+    print(f"\nnesc: {len(rep.cases)} cases with data ({rep.data_dir}), {n_fail} failed")
+    md = nesc.write_nesc_report(rep, Path(args.docs), plots=not args.no_plots)
+    print(f"wrote {md}")
+    return rep.failed

@@ -29,12 +29,16 @@ from sim_server.scenario.model import (
     COMMAND_OPS,
     EVENT_NAMES,
     FORMULATIONS,
+    GENERIC_GRAVITY_MODELS,
     GRAVITY_MODELS,
     GUIDANCE_MODES,
+    INITIAL_FORMS,
     SHAPES,
     SIMPLIFICATIONS,
+    VEHICLE_KINDS,
     WIND_MODELS,
     Controller,
+    GenericVehicle,
     GliderVehicle,
     InitialState,
     Integration,
@@ -62,6 +66,17 @@ VEHICLES: dict[str, GliderVehicle] = {
     "navtradevcen_glider": GliderVehicle(),
 }
 
+# Keys of [vehicle] by kind, and of [initial] by form (the other kind's/form's keys are errors).
+_GLIDER_KEYS = ("kind", "name", "wing_loading", "gx", "gy", "gz", "nose_radius")
+_GENERIC_KEYS = ("kind", "name", "mass", "ixx", "iyy", "izz", "ixy", "ixz", "iyz", "ref_area",
+                 "span", "chord", "cd", "cx", "cy", "cz", "c_l", "c_m", "c_n", "clp", "clr",
+                 "cmq", "cnp", "cnr", "rate_airspeed_floor")
+_REPORT_INITIAL_KEYS = ("form", "altitude", "speed", "speed_kind", "flight_path_angle",
+                        "latitude", "longitude", "heading", "alpha", "beta", "bank", "body_rates",
+                        "rates_frame")
+_NESC_INITIAL_KEYS = ("form", "altitude", "latitude", "longitude", "velocity_ned", "roll",
+                      "pitch", "yaw", "body_rates", "rates_frame")
+
 SPEED_KINDS = ("inertial", "relative")
 RATES_FRAMES = ("inertial", "earth")
 # Simplifications only the report-compatible 12-state formulation expresses.
@@ -76,10 +91,10 @@ _TABLE_KEYS: dict[tuple[str, ...], tuple[str, ...]] = {
                  "g_constant", "gm", "atmosphere", "omit_transport_vertical", "simplifications",
                  "wind"),
     ("model", "wind"): ("kind", "constant_ned", "profile"),
-    ("vehicle",): ("name", "wing_loading", "gx", "gy", "gz", "nose_radius"),
+    ("vehicle",): _GLIDER_KEYS + tuple(k for k in _GENERIC_KEYS if k not in _GLIDER_KEYS),
     ("controller",): ("wn", "zeta"),
-    ("initial",): ("altitude", "speed", "speed_kind", "flight_path_angle", "latitude",
-                   "longitude", "heading", "alpha", "beta", "bank", "body_rates", "rates_frame"),
+    ("initial",): _REPORT_INITIAL_KEYS + tuple(k for k in _NESC_INITIAL_KEYS
+                                               if k not in _REPORT_INITIAL_KEYS),
     ("stop",): ("altitude_below", "time", "max_time"),
     ("integration",): ("dt", "frame_rate", "fine_dt", "fine_from", "fine_to"),
 }
@@ -719,11 +734,42 @@ class _Builder:
         commands = self.commands(doc)
         stop = self.stop(doc)
         integration = self.integration(doc, model)
+        self.check_vehicle_model(doc, model, vehicle, initial, commands)
         return Scenario(
             name=name, title=title, description=description, model=model, vehicle=vehicle,
             controller=controller, initial=initial, commands=commands, stop=stop,
             integration=integration, source_text=source_text, source_path=source_path,
         )
+
+    def check_vehicle_model(self, doc: dict, model: ModelOptions, vehicle, initial: InitialState,
+                            commands: tuple) -> None:
+        """What the generic rigid body and the glider can each fly (simulation dispatch)."""
+        if isinstance(vehicle, GenericVehicle):
+            need = 'with [vehicle] kind = "generic"'
+            if initial.form != "nesc":
+                self.fail(("initial", "form"), f'expected "nesc" {need} (geodetic position, '
+                          "NED velocity, Euler angles), got "
+                          f"{_show(doc.get('initial', {}).get('form', 'report'))}",
+                          missing="form" not in doc.get("initial", {}))
+            if model.formulation != "production":
+                self.fail(("model", "formulation"), f'expected "production" {need}, got '
+                                                    f"{_show(model.formulation)}")
+            if model.gravity not in GENERIC_GRAVITY_MODELS:
+                self.fail(("model", "gravity"), f"expected one of "
+                          f"{_choices(GENERIC_GRAVITY_MODELS)} {need}, got {_show(model.gravity)}")
+            if model.simplifications:
+                self.fail(("model", "simplifications"), f"expected none {need} (they are the "
+                                                        "report's glider simplifications)")
+            if model.omit_transport_vertical:
+                self.fail(("model", "omit_transport_vertical"), f"expected false {need}")
+            if "controller" in doc:
+                self.fail(("controller",), f"not used {need} (it has no controller)")
+            if commands:
+                self.fail(("commands", 0), f"not used {need} (it has no controller; commands "
+                                           "would be ignored)")
+        elif initial.form == "nesc":
+            self.fail(("initial", "form"), 'form = "nesc" needs [vehicle] kind = "generic", '
+                                           'got the glider (use form = "report")')
 
     def model(self, doc: dict) -> ModelOptions:
         P = ("model",)
@@ -801,9 +847,39 @@ class _Builder:
                                         "one profile point)", missing=True)
         return WindModel(kind=kind, constant_ned_ft_s=constant, profile=tuple(profile))
 
-    def vehicle(self, doc: dict) -> GliderVehicle:
+    def kind_keys(self, parent: dict, path: tuple, selector: str, kind: str,
+                  own: Sequence[str], others: Mapping[str, Sequence[str]]) -> dict:
+        """The table at ``path``, checked against the keys of its kind (or form): a key of
+        another kind says which one it belongs to, any other key is unknown."""
+        value = parent.get(path[-1], _MISSING)
+        if value is _MISSING:
+            return {}
+        if not isinstance(value, dict):
+            self.fail(path, f"expected a table {_table_name(path)}, got {_show(value)}")
+        for key in value:
+            if key in own:
+                continue
+            for other, keys in others.items():
+                if key in keys:
+                    self.fail(path + (key,), f"applies to {selector} = \"{other}\" only, got "
+                                             f"{selector} = {_show(kind)}")
+            hint = _did_you_mean(key, own)
+            self.fail(path + (key,), f"unknown key {_show(key)} in {_table_name(path)}{hint} "
+                                     f"(known keys: {', '.join(own)})")
+        return value
+
+    def vehicle_kind(self, doc: dict) -> str:
+        t = doc.get("vehicle")
+        if isinstance(t, dict) and "kind" in t:
+            return self.one_of(t["kind"], ("vehicle", "kind"), VEHICLE_KINDS)
+        return "glider"
+
+    def vehicle(self, doc: dict) -> GliderVehicle | GenericVehicle:
         P = ("vehicle",)
-        t = self.table(doc, P)
+        kind = self.vehicle_kind(doc)
+        if kind == "generic":
+            return self.generic_vehicle(doc)
+        t = self.kind_keys(doc, P, "kind", kind, _GLIDER_KEYS, {"generic": _GENERIC_KEYS})
         name = self.string(t, P + ("name",), "navtradevcen_glider")
         if name not in VEHICLES:
             self.fail(P + ("name",), f"expected a shipped vehicle ({_choices(list(VEHICLES))}), "
@@ -823,6 +899,56 @@ class _Builder:
                            weight_lb=wing_loading * d.ref_area_ft2)
         return dataclasses.replace(d, **changes)
 
+    def generic_vehicle(self, doc: dict) -> GenericVehicle:
+        """``kind = "generic"``: a rigid body defined inline (checkcases.md 5)."""
+        P = ("vehicle",)
+        t = self.kind_keys(doc, P, "kind", "generic", _GENERIC_KEYS, {"glider": _GLIDER_KEYS})
+        d = GenericVehicle()
+        name = self.string(t, P + ("name",), d.name)
+        if not _NAME_RE.match(name):
+            self.fail(P + ("name",), "expected a label of letters, digits, _ . - (starting with "
+                                     f"a letter or digit), got {_show(name)}")
+        need = 'kind = "generic" needs it'
+        mass = self.quantity(t, P + ("mass",), "mass", lo=0, hi=1e9, lo_open=True, unit="slug",
+                             what="a mass", hint=f'{need}, e.g. "1 slug"')
+        inertia = {}
+        for key in ("ixx", "iyy", "izz"):
+            inertia[key] = self.quantity(t, P + (key,), "moment_of_inertia", lo=0, hi=1e12,
+                                         lo_open=True, unit="slug*ft^2",
+                                         what="a moment of inertia",
+                                         hint=f'{need}, e.g. "3.6 slug*ft^2"')
+        for key in ("ixy", "ixz", "iyz"):
+            inertia[key] = self.quantity(t, P + (key,), "moment_of_inertia", 0.0, magnitude=1e12,
+                                         unit="slug*ft^2", what="a product of inertia")
+        area = self.quantity(t, P + ("ref_area",), "area", lo=0, hi=1e6, lo_open=True,
+                             unit="ft^2", what="a reference area",
+                             hint=f'{need}, e.g. "0.1963495 ft^2"')
+        span = self.quantity(t, P + ("span",), "length", lo=0, hi=1e4, lo_open=True, unit="ft",
+                             what="a reference span", hint=f'{need}, e.g. "0.5 ft"')
+        chord = self.quantity(t, P + ("chord",), "length", lo=0, hi=1e4, lo_open=True,
+                              unit="ft", what="a reference chord", hint=f'{need}, e.g. "0.5 ft"')
+        coeffs = {key: self.number(t, P + (key,), 0.0, lo=-1e6, hi=1e6, what="a coefficient")
+                  for key in ("cd", "cx", "cy", "cz", "c_l", "c_m", "c_n", "clp", "clr", "cmq",
+                              "cnp", "cnr")}
+        floor = self.quantity(t, P + ("rate_airspeed_floor",), "speed",
+                              d.rate_airspeed_floor_ft_s, lo=0, hi=1000, lo_open=True,
+                              unit="ft/s", what="an airspeed floor")
+        a, b, c = inertia["ixx"], inertia["iyy"], inertia["izz"]
+        xy, xz, yz = inertia["ixy"], inertia["ixz"], inertia["iyz"]
+        det = a * (b * c - yz * yz) - xy * (xy * c + xz * yz) - xz * (xy * yz + b * xz)
+        if not (a * b - xy * xy > 0.0 and det > 0.0):
+            bad = next(k for k in ("ixy", "ixz", "iyz") if k in t) if any(
+                k in t for k in ("ixy", "ixz", "iyz")) else "ixx"
+            self.fail(P + (bad,), "expected an inertia tensor [[Ixx, -Ixy, -Ixz], [-Ixy, Iyy, "
+                                  "-Iyz], [-Ixz, -Iyz, Izz]] that is positive definite, got "
+                                  f"Ixx {a:g}, Iyy {b:g}, Izz {c:g}, Ixy {xy:g}, Ixz {xz:g}, "
+                                  f"Iyz {yz:g} slug*ft^2")
+        return GenericVehicle(
+            name=name, mass_slug=mass, ixx_slug_ft2=a, iyy_slug_ft2=b, izz_slug_ft2=c,
+            ixy_slug_ft2=xy, ixz_slug_ft2=xz, iyz_slug_ft2=yz, ref_area_ft2=area, span_ft=span,
+            chord_ft=chord, rate_airspeed_floor_ft_s=floor, **coeffs,
+        )
+
     def controller(self, doc: dict) -> Controller:
         P = ("controller",)
         t = self.table(doc, P)
@@ -833,12 +959,27 @@ class _Builder:
                            what="a damping ratio")
         return Controller(wn_rad_s=wn, zeta=zeta)
 
+    def initial_form(self, doc: dict) -> str:
+        t = doc.get("initial")
+        if isinstance(t, dict) and "form" in t:
+            return self.one_of(t["form"], ("initial", "form"), INITIAL_FORMS)
+        return "report"
+
     def initial(self, doc: dict) -> InitialState:
         P = ("initial",)
+        form = self.initial_form(doc)
         if "initial" not in doc:
             self.fail(P, "missing required table [initial] (altitude, speed, "
                          "flight_path_angle, latitude, heading)", missing=True)
-        t = self.table(doc, P)
+        if form == "nesc":
+            return self.initial_nesc(doc)
+        t = self.kind_keys(doc, P, "form", form, _REPORT_INITIAL_KEYS,
+                           {"nesc": _NESC_INITIAL_KEYS})
+        if self.vehicle_kind(doc) == "generic":
+            self.fail(P + ("form",), 'expected "nesc" with [vehicle] kind = "generic" (geodetic '
+                                     'position, NED velocity, Euler angles), got '
+                                     f"{_show(t.get('form', 'report'))}",
+                      missing="form" not in t)
         altitude = self.quantity(t, P + ("altitude",), "length", lo=-1000, hi=5_000_000,
                                  unit="ft", what="an altitude", hint='e.g. "300000 ft"')
         speed = self.quantity(t, P + ("speed",), "speed", lo=0, hi=60_000, unit="ft/s",
@@ -871,6 +1012,50 @@ class _Builder:
             latitude_rad=latitude, longitude_rad=longitude, heading_rad=heading,
             alpha_rad=alpha, beta_rad=beta, bank_rad=bank, body_rates_rad_s=rates,
             rates_frame=rates_frame,
+        )
+
+    def body_rates(self, t: dict, P: tuple) -> tuple[float, float, float]:
+        arr = self.array(t, P + ("body_rates",), 3)
+        if arr is _MISSING:
+            return (0.0, 0.0, 0.0)
+        return tuple(self.convert(v, P + ("body_rates", i), "angular_rate", magnitude=360,
+                                  unit="deg/s", what="a body rate")
+                     for i, v in enumerate(arr))
+
+    def initial_nesc(self, doc: dict) -> InitialState:
+        """``form = "nesc"`` (checkcases.md 1): geodetic position, NED Earth-relative velocity,
+        3-2-1 Euler angles of the body w.r.t. NED, body rates."""
+        P = ("initial",)
+        t = self.kind_keys(doc, P, "form", "nesc", _NESC_INITIAL_KEYS,
+                           {"report": _REPORT_INITIAL_KEYS})
+        altitude = self.quantity(t, P + ("altitude",), "length", lo=-1000, hi=5_000_000,
+                                 unit="ft", what="an altitude", hint='e.g. "30000 ft"')
+        latitude = self.quantity(t, P + ("latitude",), "angle", lo=-90, hi=90, unit="deg",
+                                 what="a latitude", hint='e.g. "0 deg"')
+        longitude = self.quantity(t, P + ("longitude",), "angle", 0.0, lo=-360, hi=360,
+                                  unit="deg", what="a longitude")
+        arr = self.array(t, P + ("velocity_ned",), 3)
+        if arr is _MISSING:
+            self.fail(P + ("velocity_ned",), 'missing required key (form = "nesc" needs the '
+                      'Earth-relative velocity in NED, e.g. velocity_ned = ["0 ft/s", "1000 ft/s", '
+                      '"-1000 ft/s"])', missing=True)
+        velocity = tuple(self.convert(v, P + ("velocity_ned", i), "speed", magnitude=60_000,
+                                      unit="ft/s", what="a velocity component")
+                         for i, v in enumerate(arr))
+        roll = self.quantity(t, P + ("roll",), "angle", 0.0, lo=-180, hi=180, unit="deg",
+                             what="a roll angle")
+        pitch = self.quantity(t, P + ("pitch",), "angle", 0.0, lo=-90, hi=90, unit="deg",
+                              what="a pitch angle")
+        yaw = self.quantity(t, P + ("yaw",), "angle", 0.0, lo=-360, hi=360, unit="deg",
+                            what="a yaw angle")
+        rates = self.body_rates(t, P)
+        rates_frame = self.choice(t, P + ("rates_frame",), RATES_FRAMES, "inertial")
+        return InitialState(
+            altitude_ft=altitude, speed_ft_s=math.sqrt(sum(v * v for v in velocity)),
+            speed_kind="relative", gamma_rad=0.0, latitude_rad=latitude,
+            longitude_rad=longitude, heading_rad=0.0, body_rates_rad_s=rates,
+            rates_frame=rates_frame, form="nesc", velocity_ned_ft_s=velocity, roll_rad=roll,
+            pitch_rad=pitch, yaw_rad=yaw,
         )
 
     def commands(self, doc: dict) -> tuple[ScheduledCommand, ...]:

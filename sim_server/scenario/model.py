@@ -24,6 +24,12 @@ COMMAND_KINDS = ("alpha", "beta", "bank", "mode", "abort")
 COMMAND_OPS = ("set", "step", "ramp")
 GUIDANCE_MODES = ("manual", "gamma_hold")
 EVENT_NAMES = ("first_altitude_minimum", "first_altitude_maximum")
+VEHICLE_KINDS = ("glider", "generic")
+INITIAL_FORMS = ("report", "nesc")
+# Model options the generic rigid body (sim_server.dynamics.rigid_body) can fly.
+GENERIC_GRAVITY_MODELS = ("inverse_square", "j2", "constant", "none")
+
+STANDARD_GRAVITY_FT_S2 = 9.80665 / 0.3048   # g0 of US 1976, 32.17404856 ft/s^2 (weights only)
 
 
 @dataclass(frozen=True)
@@ -86,6 +92,61 @@ class GliderVehicle:
 
 
 @dataclass(frozen=True)
+class GenericVehicle:
+    """A rigid body defined inline in the scenario (NESC check cases, checkcases.md 5).
+
+    Inertia about the centre of mass in body axes (x forward, y right, z down). The products
+    are the integrals Ixy = int x y dm, Ixz = int x z dm, Iyz = int y z dm, so the tensor is
+
+        [[ Ixx, -Ixy, -Ixz],
+         [-Ixy,  Iyy, -Iyz],
+         [-Ixz, -Iyz,  Izz]].
+
+    Aerodynamics with constant coefficients, qbar = 0.5 rho V^2 and V = |v_air|:
+
+    - drag CD along -v_air, plus constant body-axis force coefficients CX, CY, CZ:
+      F = qbar S (CX, CY, CZ) - qbar S CD v_air/V (body axes);
+    - moments about the centre of mass: L = qbar S b Cl, M = qbar S cbar Cm, N = qbar S b Cn
+      with Cl = c_l + Clp p b/2V + Clr r b/2V, Cm = c_m + Cmq q cbar/2V,
+      Cn = c_n + Cnp p b/2V + Cnr r b/2V (damping derivatives per radian, p q r the body
+      rates relative to inertial space, V floored at `rate_airspeed_floor_ft_s`).
+    """
+    name: str = "generic"
+    mass_slug: float = 1.0
+    ixx_slug_ft2: float = 1.0
+    iyy_slug_ft2: float = 1.0
+    izz_slug_ft2: float = 1.0
+    ixy_slug_ft2: float = 0.0
+    ixz_slug_ft2: float = 0.0
+    iyz_slug_ft2: float = 0.0
+    ref_area_ft2: float = 1.0
+    span_ft: float = 1.0
+    chord_ft: float = 1.0
+    cd: float = 0.0                       # drag, along -v_air
+    cx: float = 0.0                       # body-axis force coefficients
+    cy: float = 0.0
+    cz: float = 0.0
+    c_l: float = 0.0                      # constant rolling, pitching, yawing moment coefficients
+    c_m: float = 0.0
+    c_n: float = 0.0
+    clp: float = 0.0                      # damping derivatives, per radian
+    clr: float = 0.0
+    cmq: float = 0.0
+    cnp: float = 0.0
+    cnr: float = 0.0
+    rate_airspeed_floor_ft_s: float = 0.5  # V floor in p b/2V, q cbar/2V, r b/2V
+
+    @property
+    def weight_lb(self) -> float:
+        """Weight at standard gravity (for wing loading and load factors only)."""
+        return self.mass_slug * STANDARD_GRAVITY_FT_S2
+
+    @property
+    def wing_loading_psf(self) -> float:
+        return self.weight_lb / self.ref_area_ft2
+
+
+@dataclass(frozen=True)
 class Controller:
     """Ideal three-axis alpha/beta/bank controller (reentry-model.md 6, Eqs. 4.39-4.41)."""
     wn_rad_s: float = 0.3
@@ -108,6 +169,15 @@ class InitialState:
     bank_rad: float = 0.0
     body_rates_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rates_frame: str = "inertial"         # inertial | earth
+    # form = "nesc" (checkcases.md 1, "Initial-condition convention"): geodetic latitude,
+    # longitude and altitude above the ellipsoid or sphere (the fields above), Earth-relative
+    # velocity in NED, 3-2-1 Euler angles of the body w.r.t. NED and body rates (body_rates_rad_s,
+    # relative to the Earth when rates_frame = "earth"). speed .. bank are unused then.
+    form: str = "report"                  # report | nesc
+    velocity_ned_ft_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    roll_rad: float = 0.0
+    pitch_rad: float = 0.0
+    yaw_rad: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -146,7 +216,7 @@ class Scenario:
     title: str = ""
     description: str = ""
     model: ModelOptions = field(default_factory=ModelOptions)
-    vehicle: GliderVehicle = field(default_factory=GliderVehicle)
+    vehicle: GliderVehicle | GenericVehicle = field(default_factory=GliderVehicle)
     controller: Controller = field(default_factory=Controller)
     initial: InitialState = field(default_factory=InitialState)
     commands: tuple[ScheduledCommand, ...] = ()

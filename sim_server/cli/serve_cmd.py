@@ -1,0 +1,189 @@
+"""`udoftt serve`, `udoftt router` and `udoftt sessions`."""
+from __future__ import annotations
+
+import datetime as _dt
+import math
+import os
+import sys
+import time
+
+from sim_server import schema
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("serve", help="the real-time server (Zenoh)",
+                       description="Fly a scenario against the wall clock, publish it on Zenoh "
+                       "under udoftt/<id>/ and record the session.")
+    p.add_argument("scenario", help="shipped scenario name or path to a .toml file")
+    p.add_argument("--speed", default="1", metavar="X", help="speed factor 0.1..100, or max")
+    p.add_argument("--rate", type=float, metavar="HZ", help="frame rate 50..100 Hz (default: the scenario's)")
+    p.add_argument("--listen", action="append", metavar="EP",
+                   help=f"Zenoh endpoint to listen on (default {schema.DEFAULT_ENDPOINT}); repeatable")
+    p.add_argument("--connect", action="append", default=[], metavar="EP",
+                   help="Zenoh endpoint to connect to (a router); repeatable")
+    p.add_argument("--id", metavar="NAME", help="sim id (default: the scenario name)")
+    p.add_argument("--sessions-dir", default="sessions", metavar="DIR")
+    p.add_argument("--state-rate", type=float, default=10.0, metavar="HZ",
+                   help="recorded state frames per sim second (default 10)")
+    p.add_argument("--no-record", action="store_true", help="do not write a session file")
+    p.add_argument("--exit-at-end", action="store_true", help="exit when the scenario ends")
+    p.add_argument("--paused", action="store_true", help="start paused")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--resume", metavar="FILE", help=argparse_suppress())
+    p.add_argument("--at", type=float, metavar="T", help=argparse_suppress())
+    p.set_defaults(func=serve)
+
+    r = sub.add_parser("router", help="a Zenoh router for consoles and panels on other hosts")
+    r.add_argument("--listen", action="append", metavar="EP",
+                   help="endpoint(s) to listen on (default tcp/0.0.0.0:7448)")
+    r.add_argument("--connect", action="append", default=[], metavar="EP",
+                   help="server endpoint(s) to connect to (default the loopback server)")
+    r.set_defaults(func=router)
+
+    s = sub.add_parser("sessions", help="header and summary of session files")
+    s.add_argument("what", choices=["info", "list"])
+    s.add_argument("path", help="a session file (info) or a folder (list)")
+    s.set_defaults(func=sessions)
+
+
+def argparse_suppress():
+    import argparse
+    return argparse.SUPPRESS
+
+
+def _speed(text: str):
+    from sim_server.cli.errors import UserError
+    if text == "max":
+        return None
+    try:
+        x = float(text)
+    except ValueError:
+        raise UserError(f"--speed: expected 0.1..100 or max, got {text!r}") from None
+    if not (math.isfinite(x) and 0.1 <= x <= 100.0):
+        raise UserError(f"--speed: expected 0.1..100 or max, got {text!r}")
+    return x
+
+
+def serve(args) -> int:
+    from sim_server.bus import BusError
+    from sim_server.cli.errors import UserError
+    from sim_server.scenario.loader import load_scenario, resolved_document
+    from sim_server.server.loop import Server, install_signal_handlers
+
+    if args.resume:
+        raise UserError("--resume: rewinding from a session arrives with replay (not in this build)", 3)
+    speed = _speed(args.speed)
+    overrides = list(args.set)
+    if args.rate is not None:
+        if not (math.isfinite(args.rate) and 50.0 <= args.rate <= 100.0):
+            raise UserError(f"--rate: expected 50..100 Hz, got {args.rate}")
+        overrides.append(f'integration.frame_rate="{args.rate!r} Hz"')
+    if not (math.isfinite(args.state_rate) and 0.0 < args.state_rate <= 1000.0):
+        raise UserError(f"--state-rate: expected 0 < HZ <= 1000, got {args.state_rate}")
+    sc = load_scenario(args.scenario, overrides)
+    doc = resolved_document(args.scenario, overrides)
+    if sc.model.formulation != "production":
+        raise UserError(f"{args.scenario}: serve flies the production formulation only "
+                        f"(this scenario is {sc.model.formulation})")
+    rate = sc.integration.frame_rate_hz
+    if not 50.0 <= rate <= 100.0:
+        raise UserError(f"{args.scenario}: integration.frame_rate {rate:g} Hz: serve needs 50..100 Hz (--rate)")
+    listen = args.listen or [schema.DEFAULT_ENDPOINT]
+    try:
+        srv = Server(sc, doc, sim_id=args.id, speed=speed, listen=listen, connect=args.connect,
+                     sessions_dir=args.sessions_dir, state_rate_hz=args.state_rate,
+                     exit_at_end=args.exit_at_end, record=not args.no_record,
+                     start_paused=args.paused)
+    except ValueError as e:
+        raise UserError(f"{args.scenario}: {e}") from None
+    except OSError as e:
+        raise UserError(f"--sessions-dir {args.sessions_dir}: {e.strerror}", 3) from None
+    try:
+        srv.open()
+    except BusError as e:
+        srv.close()
+        if srv.session_path and os.path.exists(srv.session_path):
+            os.remove(srv.session_path)          # nothing was flown
+        raise UserError(f"zenoh: {e}", 3) from None
+    install_signal_handlers(srv)
+    print(f"udoftt serve: {sc.name} as sim id {srv.sim_id} on {', '.join(listen)}, "
+          f"{srv.rate_hz:g} Hz, speed {srv._speed_value()}; "
+          f"session {srv.session_path or '(not recorded)'}", flush=True)
+    return srv.serve_forever()
+
+
+def router(args) -> int:
+    from sim_server.bus import BusError, open_session
+    from sim_server.cli.errors import UserError
+
+    listen = args.listen or ["tcp/0.0.0.0:7448"]
+    connect = args.connect or [schema.DEFAULT_ENDPOINT]
+    try:
+        z = open_session(listen, connect, mode="router")
+    except BusError as e:
+        raise UserError(f"zenoh: {e}", 3) from None
+    print(f"udoftt router: listening on {', '.join(listen)}, connected to {', '.join(connect)}",
+          flush=True)
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        z.close()
+    return 0
+
+
+def _describe(path: str) -> list[str]:
+    from sim_server.session.reader import read_session
+
+    s = read_session(path)
+    h = s.header
+    lines = [f"{path}:",
+             f"  format {h.get('format_version')}, udoftt {h.get('software_version')}, driver {h.get('driver')}",
+             f"  sim id {h.get('sim_id')}, scenario {h.get('scenario_name')}, started {h.get('start_wall_time_utc')}",
+             f"  dt {h.get('dt_s')} s, {h.get('frame_rate_hz')} Hz, state every {h.get('state_every_frames')} frames"
+             + (f", parent {h.get('parent')}" if h.get("parent") else "")]
+    counts = {}
+    for r in s.records:
+        counts[r.get("type")] = counts.get(r.get("type"), 0) + 1
+    lines.append("  records: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    if s.torn_bytes:
+        lines.append(f"  torn last record: {s.torn_bytes} bytes ignored")
+    if s.trailer:
+        t = s.trailer
+        e = t.get("end_state", {})
+        lines.append(f"  trailer: {t.get('frames')} frames, epoch {t.get('epoch')}, end {t.get('end_reason') or 'not ended'}, "
+                     f"{t.get('commands')} commands, {t.get('events')} events, overruns {t.get('overruns_total', 0)}")
+        if e:
+            lines.append(f"  end state: t {e.get('t_s', 0):.2f} s, h {e.get('alt_ft', 0):,.0f} ft, "
+                         f"V {e.get('v_rel_ft_s', 0):,.0f} ft/s, lat {e.get('lat_deg', 0):.2f}, lon {e.get('lon_deg', 0):.2f}")
+    else:
+        states = s.of_type("state")
+        last = states[-1] if states else {}
+        lines.append(f"  no trailer (the writer stopped early); last state t {last.get('t_s', 0):.2f} s, "
+                     f"frame {last.get('frame')}")
+    return lines
+
+
+def sessions(args) -> int:
+    from sim_server.cli.errors import UserError
+    from sim_server.session.format import SessionError
+
+    try:
+        if args.what == "info":
+            if os.path.isdir(args.path):
+                raise UserError(f"{args.path}: is a folder (use: udoftt sessions list {args.path})")
+            print("\n".join(_describe(args.path)))
+        else:
+            if not os.path.isdir(args.path):
+                raise UserError(f"{args.path}: not a folder")
+            for name in sorted(os.listdir(args.path)):
+                if name.endswith(".msgpack"):
+                    try:
+                        print("\n".join(_describe(os.path.join(args.path, name))))
+                    except SessionError as e:
+                        print(f"{os.path.join(args.path, name)}: {e}")
+    except SessionError as e:
+        raise UserError(str(e)) from None
+    return 0

@@ -1,0 +1,214 @@
+"""The wire protocol: the single source of key expressions, field names, units and versions.
+
+The server, the consoles, the panel and replay import this module; `docs/protocol.md` is
+generated from it (`python -m sim_server.schema > docs/protocol.md`, checked by a test).
+All payloads are msgpack maps carrying "v" (the schema version).
+"""
+from __future__ import annotations
+
+SCHEMA_VERSION = 1
+KEY_PREFIX = "udoftt"
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+
+# key expression suffix -> (direction, content)
+KEYS = {
+    "state": ("server ->", "a state frame (STATE_FIELDS), every frame up to 1,000 frames per wall "
+                           "second, decimated above that (`every`)"),
+    "events": ("server ->", "EVENT_KINDS: altitude extrema, limit crossings, commands applied, "
+                            "pause/resume/reset, clock slips, end of scenario"),
+    "stats": ("server ->", "1 Hz: STATS_FIELDS"),
+    "cmd": ("-> server", "pilot commands (COMMAND_FIELDS); a query's reply is the ack, a put's ack "
+                         "goes to `ack`"),
+    "ack": ("server ->", "acks (ACK_FIELDS) for commands that arrived as puts"),
+    "control": ("-> server", "query: CONTROL_OPS; the reply is the result"),
+    "status": ("queryable", "STATUS_FIELDS"),
+    "alive/**": ("liveliness", "tokens: `alive/server` and `alive/client/<origin>`; clients are "
+                               "counted from them"),
+}
+
+
+def key(sim_id: str, suffix: str) -> str:
+    return f"{KEY_PREFIX}/{sim_id}/{suffix}"
+
+
+# name -> (unit or type, meaning). Angles are degrees on the wire (the edge says so).
+STATE_FIELDS = {
+    "v": ("int", "schema version"),
+    "sim_id": ("str", "server id"),
+    "scenario": ("str", "scenario name"),
+    "epoch": ("int", "increments on reset and restore; a frame is identified by (epoch, frame)"),
+    "frame": ("int", "frames since the epoch's start"),
+    "t_s": ("s", "sim time, frame * steps_per_frame * dt from integers"),
+    "wall_time_s": ("s", "server wall clock (UNIX time) when the frame was published"),
+    "speed": ("x or 'max'", "speed factor in force"),
+    "every": ("int", "publishing decimation: every n-th frame is sent"),
+    "run_state": ("str", "running | paused | ended"),
+    "guidance_mode": ("str", "manual | gamma_hold"),
+    "alt_ft": ("ft", "altitude above the reference surface"),
+    "lat_deg": ("deg", "latitude (geocentric on the sphere)"),
+    "lon_deg": ("deg", "earth-fixed longitude, -180..180"),
+    "pos_eci_ft": ("ft[3]", "inertial position (ECI = earth-fixed at t = 0)"),
+    "pos_ecef_ft": ("ft[3]", "earth-fixed position"),
+    "v_inertial_ft_s": ("ft/s", "inertial speed"),
+    "v_rel_ft_s": ("ft/s", "earth-relative speed |V_E|"),
+    "v_air_ft_s": ("ft/s", "air-relative speed"),
+    "v_north_ft_s": ("ft/s", "earth-relative velocity, north"),
+    "v_east_ft_s": ("ft/s", "earth-relative velocity, east"),
+    "v_down_ft_s": ("ft/s", "earth-relative velocity, down"),
+    "gamma_deg": ("deg", "relative flight-path angle"),
+    "heading_deg": ("deg", "ground-track heading psi_T, 0..360"),
+    "mach": ("-", "Mach number"),
+    "alpha_deg": ("deg", "angle of attack"),
+    "beta_deg": ("deg", "sideslip"),
+    "bank_deg": ("deg", "bank: the Euler roll the report commands"),
+    "mu_deg": ("deg", "velocity (wind-axis) bank"),
+    "roll_deg": ("deg", "Euler roll of body from NED"),
+    "pitch_deg": ("deg", "Euler pitch from the horizontal"),
+    "yaw_deg": ("deg", "Euler heading, 0..360"),
+    "quat_body_from_ned": ("[4]", "scalar-first quaternion of C_body_from_ned"),
+    "alpha_dot_deg_s": ("deg/s", "alpha rate from the relative-wind kinematics"),
+    "beta_dot_deg_s": ("deg/s", "beta rate from the relative-wind kinematics"),
+    "bank_dot_deg_s": ("deg/s", "Euler roll rate"),
+    "p_deg_s": ("deg/s", "inertial body rate p"), "q_deg_s": ("deg/s", "inertial body rate q"),
+    "r_deg_s": ("deg/s", "inertial body rate r"),
+    "p_rel_deg_s": ("deg/s", "earth-relative body rate p"),
+    "q_rel_deg_s": ("deg/s", "earth-relative body rate q"),
+    "r_rel_deg_s": ("deg/s", "earth-relative body rate r"),
+    "rho_slug_ft3": ("slug/ft^3", "air density"),
+    "sound_speed_ft_s": ("ft/s", "speed of sound"),
+    "qbar_psf": ("lbf/ft^2", "dynamic pressure"),
+    "heat_btu_ft2_s": ("BTU/ft^2/s", "stagnation-point heating rate"),
+    "heat_load_btu_ft2": ("BTU/ft^2", "integrated heat load"),
+    "n_x_g": ("g", "aerodynamic load factor, body x"), "n_y_g": ("g", "body y"),
+    "n_z_g": ("g", "body z"), "load_factor_g": ("g", "total aerodynamic load factor"),
+    "cl": ("-", "lift coefficient"), "cd": ("-", "drag coefficient"),
+    "lift_over_drag": ("-", "L/D"),
+    "lift_per_weight": ("-", "lift / weight"), "drag_per_weight": ("-", "drag / weight"),
+    "alpha_cmd_deg": ("deg", "alpha command in force"),
+    "beta_cmd_deg": ("deg", "beta command in force"),
+    "bank_cmd_deg": ("deg", "bank command in force"),
+    "last_command": ("map|nil", "the last command applied: id, origin, frame, kind"),
+    "range_nmi": ("n.mi.", "great-circle range flown from the start"),
+}
+
+COMMAND_KINDS = ("alpha", "beta", "bank", "mode", "abort")
+COMMAND_OPS = ("set", "step", "ramp")
+GUIDANCE_MODES = ("manual", "gamma_hold")
+COMMAND_FIELDS = {
+    "v": ("int", "schema version (1)"),
+    "id": ("str", "client's id for the command (<= 128 chars), echoed in the ack"),
+    "origin": ("str", "who sent it (pilot, instructor, a console id; <= 64 chars)"),
+    "kind": ("str", " | ".join(COMMAND_KINDS)),
+    "op": ("str", " | ".join(COMMAND_OPS) + " (alpha, beta, bank)"),
+    "value_deg": ("deg", "set: absolute; step: added; ramp: target"),
+    "rate_deg_s": ("deg/s", "ramp rate, 0 < r <= 20"),
+    "mode": ("str", "for kind = mode: " + " | ".join(GUIDANCE_MODES)),
+    "at_frame": ("int", "optional: apply exactly at this frame (not in the past)"),
+    "at_sim_time_s": ("s", "optional: apply at the first frame whose time is >= this"),
+}
+COMMAND_RANGES_DEG = {"alpha": (-10.0, 50.0), "beta": (-20.0, 20.0), "bank": (-180.0, 180.0)}
+RATE_MAX_DEG_S = 20.0
+MAX_PAYLOAD_BYTES = 64 * 1024
+ACK_FIELDS = {
+    "v": ("int", "schema version"), "id": ("str", "the command's id"),
+    "origin": ("str", "the command's origin"),
+    "accepted": ("bool", "true: applied or scheduled; false: rejected"),
+    "frame": ("int", "accepted: the frame it takes effect at"),
+    "epoch": ("int", "accepted: the epoch of that frame"),
+    "reason": ("str", "rejected: why, naming the field"),
+}
+CONTROL_OPS = {
+    "pause": "stop stepping (state republished at 1 Hz with run_state = paused)",
+    "resume": "continue",
+    "step": "while paused, advance `n` frames (1 <= n <= 100,000)",
+    "speed": "`value`: 0.1..100, or \"max\" (as fast as possible)",
+    "reset": "back to the scenario's initial state; a new epoch",
+    "snapshot": "save the full simulation state; the reply carries its `snapshot_id`",
+    "restore": "restore `snapshot_id` (a new epoch); never from a client payload",
+    "stop": "end the session cleanly (trailer written) and exit",
+}
+CONTROL_FIELDS = {"v": ("int", "schema version"), "op": ("str", " | ".join(CONTROL_OPS)),
+                  "n": ("int", "for step"), "value": ("x or 'max'", "for speed"),
+                  "snapshot_id": ("str", "for restore"), "origin": ("str", "who sent it")}
+STATS_FIELDS = {
+    "v": ("int", "schema version"), "frames": ("int", "frames stepped since start"),
+    "frame": ("int", "current frame"), "epoch": ("int", "current epoch"),
+    "overruns_total": ("int", "frames that started more than a frame period late"),
+    "overruns_consecutive": ("int", "current run of late frames"),
+    "slips": ("int", "times the clock was slipped after the catch-up bound"),
+    "jitter_p50_ms": ("ms", "frame-start lateness, last second"),
+    "jitter_p99_ms": ("ms", "frame-start lateness, last second"),
+    "jitter_max_ms": ("ms", "frame-start lateness, last second"),
+    "cpu_per_frame_p50_ms": ("ms", "thread CPU per frame, last second"),
+    "cpu_per_frame_p99_ms": ("ms", "thread CPU per frame, last second"),
+    "clients": ("int", "liveliness tokens of clients"),
+    "commands_accepted": ("int", "since start"), "commands_rejected": ("int", "since start"),
+    "controls_rejected": ("int", "since start"),
+    "queue_rejected": ("int", "commands refused because the queue was full (flood)"),
+    "speed": ("x or 'max'", "speed factor"), "every": ("int", "publishing decimation"),
+}
+EVENT_KINDS = {
+    "first_altitude_minimum": "bottom of the first skip (sampled on the step grid)",
+    "first_altitude_maximum": "top of the first skip",
+    "limit_heating": "heating crossed 200 BTU/ft^2 s (data.above true/false)",
+    "limit_qbar": "dynamic pressure crossed 500 psf",
+    "limit_load_factor": "load factor crossed 5 g",
+    "command_applied": "a command took effect (id, origin, frame)",
+    "paused": "", "resumed": "", "reset": "", "restored": "", "speed": "speed changed",
+    "clock_slip": "overrun beyond the catch-up bound: sim time slipped against the wall clock",
+    "mach_floor": "Mach fell below 2: the hypersonic aerodynamics are held at M = 2",
+    "end": "end of scenario (reason, end state)",
+}
+EVENT_FIELDS = {"v": ("int", "schema version"), "kind": ("str", "EVENT_KINDS"),
+                "epoch": ("int", ""), "frame": ("int", ""), "t_s": ("s", ""),
+                "data": ("map", "kind-specific")}
+STATUS_FIELDS = {
+    "v": ("int", "schema version"), "sim_id": ("str", ""), "scenario": ("str", ""),
+    "title": ("str", ""), "model_options": ("map", "the scenario's model options"),
+    "t_s": ("s", "sim time"), "frame": ("int", ""), "epoch": ("int", ""),
+    "speed": ("x or 'max'", ""), "run_state": ("str", "running | paused | ended"),
+    "rate_hz": ("Hz", "frame rate"), "dt_s": ("s", "integration step"),
+    "every": ("int", "publishing decimation"), "session_file": ("str", "recording path"),
+    "software_version": ("str", ""), "endpoints": ("list", "listen endpoints"),
+    "snapshots": ("list", "snapshot ids held in memory"),
+}
+
+# limits that raise events (reentry-model.md 11.1)
+HEATING_LIMIT_BTU_FT2_S = 200.0
+QBAR_LIMIT_PSF = 500.0
+LOAD_FACTOR_LIMIT_G = 5.0
+
+
+def protocol_markdown() -> str:
+    def table(fields: dict) -> list[str]:
+        rows = ["| field | unit / type | meaning |", "|---|---|---|"]
+        rows += [f"| `{k}` | {u} | {m} |" for k, (u, m) in fields.items()]
+        return rows
+
+    out = ["# udoftt wire protocol", "",
+           f"Generated from `sim_server/schema.py` (schema version {SCHEMA_VERSION}); do not edit "
+           "by hand: `python -m sim_server.schema > docs/protocol.md`.", "",
+           "Every payload is a msgpack map with `\"v\"`. Key expressions are "
+           f"`{KEY_PREFIX}/<sim-id>/<key>`; the default sim id is the scenario name. The server "
+           f"listens on `{DEFAULT_ENDPOINT}` only, with multicast scouting and gossip off.", "",
+           "| key | direction | content |", "|---|---|---|"]
+    out += [f"| `{KEY_PREFIX}/<sim-id>/{k}` | {d} | {c} |" for k, (d, c) in KEYS.items()]
+    out += ["", "## State frame (`state`)", ""] + table(STATE_FIELDS)
+    out += ["", "## Command (`cmd`)", "",
+            f"Payload at most {MAX_PAYLOAD_BYTES} bytes. Ranges: "
+            + ", ".join(f"{k} {a:g}..{b:g} deg" for k, (a, b) in COMMAND_RANGES_DEG.items())
+            + f", rate 0 < r <= {RATE_MAX_DEG_S:g} deg/s. Unknown fields are rejected. Nothing a "
+            "client sends is evaluated, imported or used as a path.", ""] + table(COMMAND_FIELDS)
+    out += ["", "## Ack (`cmd` reply or `ack`)", ""] + table(ACK_FIELDS)
+    out += ["", "## Control (`control`)", "", "| op | meaning |", "|---|---|"]
+    out += [f"| `{k}` | {m} |" for k, m in CONTROL_OPS.items()]
+    out += [""] + table(CONTROL_FIELDS)
+    out += ["", "## Stats (`stats`, 1 Hz)", ""] + table(STATS_FIELDS)
+    out += ["", "## Events (`events`)", ""] + table(EVENT_FIELDS)
+    out += ["", "| kind | meaning |", "|---|---|"] + [f"| `{k}` | {m} |" for k, m in EVENT_KINDS.items()]
+    out += ["", "## Status (`status`, queryable)", ""] + table(STATUS_FIELDS)
+    return "\n".join(out) + "\n"
+
+
+if __name__ == "__main__":
+    print(protocol_markdown(), end="")

@@ -1,0 +1,1 @@
+"""The real-time server: pacing, the Zenoh bus, command intake and session recording."""

@@ -1,0 +1,481 @@
+"""`udoftt serve`: the wall-clock driver of the stepping core, on Zenoh, recording a session.
+
+Threads: Zenoh delivers `cmd`, `control` and `status` on its own threads. Those callbacks only
+decode, validate and enqueue (bounded), or answer from the latest published status, so
+nothing a client does can stall a frame. The main thread owns the Simulation: at each frame
+boundary it drains the queues, applies what is due, publishes and records.
+"""
+from __future__ import annotations
+
+import collections
+import math
+import os
+import signal
+import threading
+import time
+from dataclasses import asdict
+
+import msgpack
+
+from sim_server import schema
+from sim_server.bus import open_session
+from sim_server.commands import PendingCommand
+from sim_server.server.pacing import Pacer
+from sim_server.server.validate import Rejected, parse_command, parse_control
+from sim_server.session.writer import SessionWriter, _plain
+from sim_server.simulation import Simulation
+from sim_server.version import __version__
+
+MAX_QUEUE = 512                 # commands waiting for a frame boundary; beyond: rejected
+MAX_PUBLISH_FPS = 1000.0        # publish every frame up to this many frames per wall second
+
+
+def _salvage_ids(payload) -> tuple[str, str]:
+    """id and origin of a rejected command, when they are harmless strings, for the ack."""
+    if len(payload) > schema.MAX_PAYLOAD_BYTES:
+        return "", ""
+    try:
+        d = msgpack.unpackb(bytes(payload), raw=False, max_str_len=256, max_bin_len=0,
+                            max_array_len=64, max_map_len=32, max_ext_len=0)
+    except Exception:
+        return "", ""
+    if not isinstance(d, dict):
+        return "", ""
+    out = []
+    for k in ("id", "origin"):
+        v = d.get(k)
+        out.append(v[:128] if isinstance(v, str) and v.isprintable() else "")
+    return out[0], out[1]
+
+
+def _pct(xs, p):
+    if not xs:
+        return 0.0
+    xs = sorted(xs)
+    return xs[min(len(xs) - 1, int(p * (len(xs) - 1) + 0.5))]
+
+
+class Server:
+    def __init__(self, scenario, doc: dict | None, *, sim_id: str | None = None,
+                 speed: float | None = 1.0, listen=(schema.DEFAULT_ENDPOINT,), connect=(),
+                 sessions_dir: str = "sessions", state_rate_hz: float = 10.0,
+                 exit_at_end: bool = False, record: bool = True, parent: str | None = None,
+                 start_paused: bool = False, log=print):
+        self.scenario = scenario
+        self.doc = doc
+        self.sim = Simulation(scenario)
+        self.sim_id = sim_id or scenario.name
+        self.rate_hz = 1.0 / self.sim.frame_time(1)
+        self.pacer = Pacer(self.rate_hz, speed)
+        self.listen, self.connect = tuple(listen), tuple(connect)
+        self.exit_at_end = exit_at_end
+        self.log = log
+        self.run_state = "paused" if start_paused else "running"
+        self._stop = threading.Event()
+        self._cmds: collections.deque = collections.deque()
+        self._ctls: collections.deque = collections.deque()
+        self._lock = threading.Lock()
+        self.counters = collections.Counter()
+        self._snapshots: dict = {}
+        self._clients: set = set()
+        self._status: dict = {}
+        self._lateness: list = []
+        self._cpu: list = []
+        self._frames_stepped = 0
+        self._events_sent = 0
+        self._limits = {"limit_heating": False, "limit_qbar": False, "limit_load_factor": False}
+        self._mach_low = False
+        self.every = 1
+        self.writer = None
+        self.session_path = None
+        if record:
+            stamp = time.strftime("%Y%m%dT%H%M%S", time.gmtime())
+            self.session_path = os.path.join(sessions_dir, f"{self.sim_id}_{stamp}Z.msgpack")
+            n = 1
+            while os.path.exists(self.session_path):
+                self.session_path = os.path.join(sessions_dir, f"{self.sim_id}_{stamp}Z-{n}.msgpack")
+                n += 1
+            self.writer = SessionWriter.create(self.session_path, scenario, self.sim, "serve",
+                                               doc=doc, sim_id=self.sim_id,
+                                               state_rate_hz=state_rate_hz, parent=parent)
+        self._update_every()
+
+    # ----- Zenoh -------------------------------------------------------------------------
+    def open(self) -> None:
+        import zenoh
+
+        self.z = open_session(self.listen, self.connect)
+        k = lambda s: schema.key(self.sim_id, s)   # noqa: E731
+        block = zenoh.CongestionControl.BLOCK
+        self.pub_state = self.z.declare_publisher(k("state"), express=True, congestion_control=block)
+        self.pub_events = self.z.declare_publisher(k("events"), congestion_control=block)
+        self.pub_stats = self.z.declare_publisher(k("stats"))
+        self.pub_ack = self.z.declare_publisher(k("ack"), congestion_control=block)
+        self.z.declare_subscriber(k("cmd"), self._on_cmd_put)
+        self.z.declare_queryable(k("cmd"), self._on_cmd_query)
+        self.z.declare_queryable(k("control"), self._on_control)
+        self.z.declare_queryable(k("status"), self._on_status)
+        self._token = self.z.liveliness().declare_token(k("alive/server"))
+        self.z.liveliness().declare_subscriber(k("alive/client/**"), self._on_liveliness, history=True)
+        self._publish_status()
+
+    def _on_liveliness(self, sample) -> None:
+        import zenoh
+        name = str(sample.key_expr)
+        with self._lock:
+            if sample.kind == zenoh.SampleKind.DELETE:
+                self._clients.discard(name)
+            else:
+                self._clients.add(name)
+
+    def _reject_ack(self, cid: str, origin: str, reason: str) -> dict:
+        return {"v": schema.SCHEMA_VERSION, "id": cid, "origin": origin, "accepted": False,
+                "reason": reason}
+
+    def _intake(self, payload, query) -> None:
+        """Validate on the Zenoh thread; enqueue what is valid, answer what is not."""
+        try:
+            cmd = parse_command(payload)
+        except Rejected as e:
+            with self._lock:
+                self.counters["commands_rejected"] += 1
+            cid, origin = _salvage_ids(payload)
+            self._reply(query, self._reject_ack(cid, origin, str(e)))
+            return
+        if len(self._cmds) >= MAX_QUEUE:
+            with self._lock:
+                self.counters["commands_rejected"] += 1
+                self.counters["queue_rejected"] += 1
+            self._reply(query, self._reject_ack(cmd.id, cmd.origin,
+                                                f"queue full ({MAX_QUEUE} commands waiting)"))
+            return
+        self._cmds.append((cmd, query))
+
+    def _on_cmd_put(self, sample) -> None:
+        self._intake(sample.payload.to_bytes(), None)
+
+    def _on_cmd_query(self, query) -> None:
+        self._intake(query.payload.to_bytes() if query.payload is not None else b"", query)
+
+    def _on_control(self, query) -> None:
+        try:
+            ctl = parse_control(query.payload.to_bytes() if query.payload is not None else b"")
+        except Rejected as e:
+            with self._lock:
+                self.counters["controls_rejected"] += 1
+            self._reply(query, {"v": schema.SCHEMA_VERSION, "ok": False, "reason": str(e)})
+            return
+        if len(self._ctls) >= 64:
+            self._reply(query, {"v": schema.SCHEMA_VERSION, "ok": False, "reason": "control queue full"})
+            return
+        self._ctls.append((ctl, query))
+
+    def _on_status(self, query) -> None:
+        self._reply(query, self._status)
+
+    def _reply(self, query, msg: dict) -> None:
+        data = msgpack.packb(msg, use_bin_type=True)
+        try:
+            if query is None:
+                self.pub_ack.put(data)
+            else:
+                query.reply(query.key_expr, data, encoding="application/msgpack")
+        except Exception:       # the asker went away: nothing to do
+            pass
+        finally:
+            if query is not None:
+                try:
+                    query.drop()
+                except Exception:
+                    pass
+
+    # ----- the loop ------------------------------------------------------------------------
+    def request_stop(self, *_a) -> None:
+        self._stop.set()
+
+    def _update_every(self) -> None:
+        fps = self.rate_hz * self.pacer.speed if self.pacer.speed is not None else 20_000.0
+        self.every = max(1, math.ceil(fps / MAX_PUBLISH_FPS))
+
+    def _speed_value(self):
+        return "max" if self.pacer.speed is None else self.pacer.speed
+
+    def serve_forever(self) -> int:
+        """At each frame boundary k: apply the commands that arrived (they are in force from k,
+        so state k shows them), publish and record state k; then wait for frame k+1's
+        deadline and step."""
+        sim = self.sim
+        self._drain_commands()
+        self._publish_frame(force=True)
+        last_stats = last_idle_pub = time.monotonic()
+        try:
+            while not self._stop.is_set():
+                self._drain_controls()
+                if self._stop.is_set():
+                    break
+                if self.run_state == "running" and not sim.ended:
+                    lateness, slipped = self.pacer.wait_for_next(self._interrupted)
+                    if self._ctls or self._stop.is_set():
+                        continue
+                    c0 = time.thread_time()
+                    sim.step_frame()
+                    self._frames_stepped += 1
+                    self._drain_commands()
+                    self._after_frame()
+                    self._cpu.append(time.thread_time() - c0)
+                    if self.pacer.speed is not None:
+                        self._lateness.append(lateness)
+                    if slipped:
+                        self._emit_event("clock_slip", {"slips": self.pacer.slips,
+                                                        "lateness_s": lateness})
+                    if sim.ended:
+                        self.run_state = "ended"
+                        self._publish_frame(force=True)
+                        if self.exit_at_end:
+                            break
+                else:
+                    if self._drain_commands():
+                        self._publish_frame(force=True)     # paused: show what was applied
+                    time.sleep(0.005)
+                    now = time.monotonic()
+                    if now - last_idle_pub >= 1.0:
+                        self._publish_frame(force=True)
+                        last_idle_pub = now
+                    if self.writer is not None:
+                        self.writer.after_frame(sim, self._state_extra())
+                now = time.monotonic()
+                if now - last_stats >= 1.0:
+                    self._publish_stats()
+                    last_stats = now
+        finally:
+            self.close()
+        return 0
+
+    def _interrupted(self) -> bool:
+        return bool(self._ctls) or self._stop.is_set()
+
+    def _state_extra(self) -> dict:
+        return {"run_state": self.run_state, "speed": self._speed_value(), "every": self.every}
+
+    def _after_frame(self) -> None:
+        sim = self.sim
+        if sim.frame % self.every == 0 or sim.ended:
+            self._publish_frame()
+        if self.writer is not None:
+            self.writer.after_frame(sim, self._state_extra())
+        self._publish_core_events()
+
+    def _publish_frame(self, force: bool = False) -> None:
+        sim = self.sim
+        out = sim.outputs()
+        self._check_limits(out)
+        msg = {"v": schema.SCHEMA_VERSION, "sim_id": self.sim_id, "scenario": self.scenario.name,
+               **out, "wall_time_s": time.time(), "speed": self._speed_value(),
+               "every": self.every, "run_state": self.run_state,
+               "last_command": sim.last_command}
+        self.pub_state.put(msgpack.packb(_plain(msg), use_bin_type=True))
+        self._publish_status(out)
+
+    def _publish_status(self, out: dict | None = None) -> None:
+        sim = self.sim
+        self._status = {
+            "v": schema.SCHEMA_VERSION, "sim_id": self.sim_id, "scenario": self.scenario.name,
+            "title": self.scenario.title, "model_options": _plain(asdict(self.scenario.model)),
+            "t_s": sim.t_s, "frame": sim.frame, "epoch": sim.epoch, "speed": self._speed_value(),
+            "run_state": self.run_state, "rate_hz": self.rate_hz,
+            "dt_s": self.scenario.integration.dt_s, "every": self.every,
+            "session_file": self.session_path or "", "software_version": __version__,
+            "endpoints": list(self.listen), "snapshots": sorted(self._snapshots),
+        }
+
+    def _publish_stats(self) -> None:
+        lat = self._lateness[-5000:]
+        cpu = self._cpu[-5000:]
+        self._lateness, self._cpu = [], []
+        with self._lock:
+            clients = len(self._clients)
+            c = dict(self.counters)
+        stats = {"v": schema.SCHEMA_VERSION, "frames": self._frames_stepped, "frame": self.sim.frame,
+                 "epoch": self.sim.epoch, "overruns_total": self.pacer.overruns_total,
+                 "overruns_consecutive": self.pacer.overruns_consecutive, "slips": self.pacer.slips,
+                 "jitter_p50_ms": 1e3 * _pct(lat, 0.5), "jitter_p99_ms": 1e3 * _pct(lat, 0.99),
+                 "jitter_max_ms": 1e3 * max(lat, default=0.0),
+                 "cpu_per_frame_p50_ms": 1e3 * _pct(cpu, 0.5),
+                 "cpu_per_frame_p99_ms": 1e3 * _pct(cpu, 0.99), "clients": clients,
+                 "commands_accepted": c.get("commands_accepted", 0),
+                 "commands_rejected": c.get("commands_rejected", 0),
+                 "controls_rejected": c.get("controls_rejected", 0),
+                 "queue_rejected": c.get("queue_rejected", 0),
+                 "speed": self._speed_value(), "every": self.every}
+        self.pub_stats.put(msgpack.packb(stats, use_bin_type=True))
+        self.last_stats = stats
+
+    def _emit_event(self, kind: str, data: dict | None = None) -> None:
+        sim = self.sim
+        msg = {"v": schema.SCHEMA_VERSION, "kind": kind, "epoch": sim.epoch, "frame": sim.frame,
+               "t_s": sim.t_s, "data": _plain(data or {})}
+        self.pub_events.put(msgpack.packb(msg, use_bin_type=True))
+        if self.writer is not None:
+            self.writer.write({"type": "event", "server": True, **msg})
+
+    def _publish_core_events(self) -> None:
+        events = self.sim.events
+        if self._events_sent > len(events):
+            self._events_sent = 0
+        while self._events_sent < len(events):
+            e = events[self._events_sent]
+            msg = {"v": schema.SCHEMA_VERSION, "epoch": self.sim.epoch, **_plain(e.to_record())}
+            self.pub_events.put(msgpack.packb(msg, use_bin_type=True))
+            self._events_sent += 1
+
+    def _check_limits(self, out: dict) -> None:
+        for kind, value, limit in (("limit_heating", out["heat_btu_ft2_s"], schema.HEATING_LIMIT_BTU_FT2_S),
+                                   ("limit_qbar", out["qbar_psf"], schema.QBAR_LIMIT_PSF),
+                                   ("limit_load_factor", out["load_factor_g"], schema.LOAD_FACTOR_LIMIT_G)):
+            above = value > limit
+            if above != self._limits[kind]:
+                self._limits[kind] = above
+                self._emit_event(kind, {"above": above, "value": value, "limit": limit})
+        low = out["mach"] < self.scenario.vehicle.mach_floor
+        if low and not self._mach_low:
+            self._emit_event("mach_floor", {"mach": out["mach"]})
+        self._mach_low = low
+
+    # ----- commands and controls at the frame boundary ---------------------------------------
+    def _drain_commands(self) -> int:
+        """Schedule what arrived; untagged commands take effect at this boundary. Returns how
+        many were accepted."""
+        sim = self.sim
+        accepted = 0
+        while self._cmds:
+            cmd, query = self._cmds.popleft()
+            if sim.ended:
+                self._count("commands_rejected")
+                self._reply(query, self._reject_ack(cmd.id, cmd.origin, "the scenario has ended"))
+                continue
+            if cmd.at_frame is not None:
+                frame = cmd.at_frame
+            elif cmd.at_sim_time_s is not None:
+                frame = sim.frame_at_or_after(cmd.at_sim_time_s)
+            else:
+                frame = sim.frame
+            if frame < sim.frame:
+                self._count("commands_rejected")
+                self._reply(query, self._reject_ack(cmd.id, cmd.origin,
+                                                    f"{cmd.kind}: frame {frame} is in the past "
+                                                    f"(now {sim.frame})"))
+                continue
+            pc = PendingCommand(cmd.kind, cmd.op, math.radians(cmd.value_deg),
+                                math.radians(cmd.rate_deg_s), cmd.mode, cmd.id,
+                                cmd.origin or "anonymous")
+            sim.schedule_command(frame, pc)
+            accepted += 1
+            self._count("commands_accepted")
+            self._reply(query, {"v": schema.SCHEMA_VERSION, "id": cmd.id, "origin": cmd.origin,
+                                "accepted": True, "frame": frame, "epoch": sim.epoch})
+            if sim.ended:             # an abort
+                self.run_state = "ended"
+        return accepted
+
+    def _count(self, key: str) -> None:
+        with self._lock:
+            self.counters[key] += 1
+
+    def _drain_controls(self) -> None:
+        while self._ctls:
+            ctl, query = self._ctls.popleft()
+            self._reply(query, self._do_control(ctl))
+
+    def _record_control(self, action: str, data: dict | None = None) -> None:
+        if self.writer is not None:
+            self.writer.write_control(action, self.sim.frame, self.sim.epoch, data)
+
+    def _do_control(self, ctl) -> dict:
+        sim = self.sim
+        ok = {"v": schema.SCHEMA_VERSION, "ok": True, "op": ctl.op}
+        if ctl.op == "pause":
+            if self.run_state == "running":
+                self.run_state = "paused"
+                self._record_control("pause")
+                self._emit_event("paused", {"origin": ctl.origin})
+                self._publish_frame(force=True)
+        elif ctl.op == "resume":
+            if self.run_state == "paused":
+                self.run_state = "running"
+                self.pacer.resume()
+                self._record_control("resume")
+                self._emit_event("resumed", {"origin": ctl.origin})
+        elif ctl.op == "step":
+            if self.run_state != "paused":
+                return {**ok, "ok": False, "reason": "step: pause first"}
+            n = 0
+            for _ in range(ctl.n):
+                alive = sim.step_frame()
+                n += 1
+                self._frames_stepped += 1
+                self._drain_commands()
+                self._after_frame()
+                if not alive:
+                    break
+            self._record_control("step", {"n": n})
+            self._publish_frame(force=True)
+            if sim.ended:
+                self.run_state = "ended"
+            ok["stepped"] = n
+        elif ctl.op == "speed":
+            self.pacer.set_speed(ctl.speed)
+            self._update_every()
+            self._record_control("speed", {"value": self._speed_value()})
+            self._emit_event("speed", {"value": self._speed_value(), "origin": ctl.origin})
+        elif ctl.op == "reset":
+            sim.reset()
+            self._after_reset("reset", {})
+        elif ctl.op == "snapshot":
+            sid = f"snap-{len(self._snapshots) + 1}"
+            self._snapshots[sid] = (sim.snapshot(), self.run_state)
+            self._record_control("snapshot", {"snapshot_id": sid})
+            ok["snapshot_id"] = sid
+            self._publish_status()
+        elif ctl.op == "restore":
+            held = self._snapshots.get(ctl.snapshot_id)
+            if held is None:
+                return {**ok, "ok": False, "reason": f"restore.snapshot_id: no snapshot "
+                        f"{ctl.snapshot_id!r} (have {', '.join(sorted(self._snapshots)) or 'none'})"}
+            sim.restore(held[0])
+            self._after_reset("restored", {"snapshot_id": ctl.snapshot_id})
+        elif ctl.op == "stop":
+            self._stop.set()
+        ok.update(frame=sim.frame, epoch=sim.epoch, t_s=sim.t_s, run_state=self.run_state)
+        return ok
+
+    def _after_reset(self, kind: str, data: dict) -> None:
+        sim = self.sim
+        self._events_sent = len(sim.events)
+        if self.writer is not None:
+            self.writer.sync_after_reset(sim)
+        self._record_control("reset" if kind == "reset" else "restore",
+                             {**data, "new_epoch": sim.epoch})
+        if self.run_state == "ended":
+            self.run_state = "running"
+        self.pacer.resume()
+        self._emit_event(kind, {**data, "epoch": sim.epoch})
+        self._publish_frame(force=True)
+
+    def close(self) -> None:
+        if self.writer is not None:
+            stats = getattr(self, "last_stats", {})
+            self.writer.close(self.sim, {"overruns_total": self.pacer.overruns_total,
+                                         "slips": self.pacer.slips, "last_stats": stats})
+            self.writer = None
+        z = getattr(self, "z", None)
+        if z is not None:
+            try:
+                z.close()
+            except Exception:
+                pass
+            self.z = None
+
+
+def install_signal_handlers(server: Server) -> None:
+    signal.signal(signal.SIGTERM, server.request_stop)
+    signal.signal(signal.SIGINT, server.request_stop)
