@@ -6,6 +6,8 @@ All payloads are msgpack maps carrying "v" (the schema version).
 """
 from __future__ import annotations
 
+from sim_server.scenario.model import EVENT_NAMES as _EVENT_NAMES
+
 SCHEMA_VERSION = 1
 KEY_PREFIX = "udoftt"
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
@@ -105,6 +107,9 @@ COMMAND_FIELDS = {
     "mode": ("str", "for kind = mode: " + " | ".join(GUIDANCE_MODES)),
     "at_frame": ("int", "optional: apply exactly at this frame (not in the past)"),
     "at_sim_time_s": ("s", "optional: apply at the first frame whose time is >= this"),
+    "at_event": ("str", "optional: apply at the frame boundary after this event is detected, "
+                        "as a scenario's at_event command: " + " or ".join(_EVENT_NAMES)
+                 + " (not with at_frame or at_sim_time_s; rejected once the event happened)"),
 }
 COMMAND_RANGES_DEG = {"alpha": (-10.0, 50.0), "beta": (-20.0, 20.0), "bank": (-180.0, 180.0)}
 RATE_MAX_DEG_S = 20.0
@@ -113,7 +118,9 @@ ACK_FIELDS = {
     "v": ("int", "schema version"), "id": ("str", "the command's id"),
     "origin": ("str", "the command's origin"),
     "accepted": ("bool", "true: applied or scheduled; false: rejected"),
-    "frame": ("int", "accepted: the frame it takes effect at"),
+    "frame": ("int", "accepted: the frame it takes effect at (absent with at_event)"),
+    "at_event": ("str", "accepted with at_event: waiting for that event; its "
+                        "`command_applied` event gives the frame"),
     "epoch": ("int", "accepted: the epoch of that frame"),
     "reason": ("str", "rejected: why, naming the field"),
 }

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from sim_server.commands import AppliedCommand, CommandState, PendingCommand
 from sim_server.dynamics import initial, production, report12, rigid_body
 from sim_server.dynamics.rk4 import rk4_step
+from sim_server.guidance import gamma_hold_bank
 from sim_server.outputs import derived_outputs
 from sim_server.scenario.model import GenericVehicle, Scenario
 from sim_server.stepgrid import StepGrid
@@ -43,6 +44,45 @@ class Snapshot:
     end_reason: str
     events: list
     last_command: dict | None
+
+
+def _pending_to_list(pc: PendingCommand) -> list:
+    return [pc.kind, pc.op, pc.value_rad, pc.rate_rad_s, pc.mode, pc.id, pc.origin]
+
+
+def snapshot_to_record(s: Snapshot) -> dict:
+    """A msgpack-safe copy of a snapshot (for a rewound session's header); floats exact."""
+    prev, prev2, fmin, fmax, evp = s.detector
+    return {
+        "y": list(s.y), "step_index": s.step_index, "frame": s.frame, "epoch": s.epoch,
+        "cmd": {"alpha_rad": s.cmd.alpha_rad, "beta_rad": s.cmd.beta_rad, "bank_rad": s.cmd.bank_rad,
+                "guidance_mode": s.cmd.guidance_mode,
+                "ramps": {k: [r.target_rad, r.rate_rad_s] for k, r in s.cmd.ramps.items()}},
+        "pending": [[f, q, _pending_to_list(c)] for f, q, c in s.pending],
+        "detector": {"prev": None if prev is None else [prev[0], list(prev[1]), list(prev[2]), prev[3]],
+                     "prev2_alt": prev2, "found_min": fmin, "found_max": fmax,
+                     "event_pending": [[n, i, _pending_to_list(c)] for n, i, c in evp]},
+        "ended": s.ended, "end_reason": s.end_reason,
+        "events": [e.to_record() for e in s.events], "last_command": s.last_command,
+    }
+
+
+def snapshot_from_record(d: dict) -> Snapshot:
+    from sim_server.commands import Ramp
+
+    cmd = CommandState(d["cmd"]["alpha_rad"], d["cmd"]["beta_rad"], d["cmd"]["bank_rad"],
+                       d["cmd"]["guidance_mode"],
+                       {k: Ramp(v[0], v[1]) for k, v in d["cmd"]["ramps"].items()})
+    det = d["detector"]
+    prev = det["prev"]
+    prev = None if prev is None else (prev[0], list(prev[1]), tuple(prev[2]), prev[3])
+    return Snapshot(list(d["y"]), d["step_index"], d["frame"], d["epoch"], cmd,
+                    [(f, q, PendingCommand(*c)) for f, q, c in d["pending"]],
+                    (prev, det["prev2_alt"], det["found_min"], det["found_max"],
+                     [(n, i, PendingCommand(*c)) for n, i, c in det["event_pending"]]),
+                    d["ended"], d["end_reason"],
+                    [Event(e["kind"], e["frame"], e["t_s"], e["data"]) for e in d["events"]],
+                    d["last_command"])
 
 
 def steps_per_frame(scenario: Scenario) -> int:
@@ -158,6 +198,41 @@ class Simulation:
             _fr, _i, c = self.pending.pop(0)
             self.apply_command(c.kind, c.op, c.value_rad, c.rate_rad_s, c.mode, id=c.id,
                                origin=c.origin)
+        if self.cmd.guidance_mode == "gamma_hold" and not self.ended:
+            self._gamma_hold()
+
+    def _gamma_hold(self) -> None:
+        """Guidance at the frame boundary: the bank command from the state (sim_server.guidance);
+        a pure function of the state and the commands in force, so it needs no snapshot."""
+        out = self.outputs_at(self.t_s, self.y, self.cmd.as_tuple())
+        m = self.scenario.model
+        if m.shape == "wgs84":
+            p = out["pos_ecef_ft"]
+            r = math.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2])
+        else:
+            r = m.radius_ft + out["alt_ft"]
+        rad = math.radians
+        bank = gamma_hold_bank(v_rel_ft_s=out["v_rel_ft_s"], gamma_rad=rad(out["gamma_deg"]),
+                               r_ft=r, lift_per_weight=out["lift_per_weight"],
+                               pitch_rad=rad(out["pitch_deg"]), lat_rad=rad(out["lat_deg"]),
+                               heading_rad=rad(out["heading_deg"]), g0_ft_s2=m.g0_ft_s2,
+                               mu_ft3_s2=m.mu_ft3_s2, omega_rad_s=m.omega_rad_s,
+                               bank_now_rad=self.cmd.bank_rad)
+        self.cmd.ramps.pop("bank", None)
+        self.cmd.bank_rad = bank
+
+    def schedule_on_event(self, event: str, command: PendingCommand) -> None:
+        """Queue a command for the frame boundary after `event` is detected, exactly as a
+        scenario's at_event command (a script's `at first altitude minimum ...` line, from
+        `run --script` or from a console through the server)."""
+        found = {"first_altitude_minimum": self._found_min,
+                 "first_altitude_maximum": self._found_max}
+        if event not in found:
+            raise ValueError(f"unknown event {event!r} (expected {', '.join(found)})")
+        if found[event]:
+            raise ValueError(f"{event} has already happened")
+        self._seq += 1
+        self.event_pending.append((event, self._seq, command))
 
     def schedule_command(self, frame: int, command: PendingCommand) -> int:
         """Queue a command for `frame` (>= the current frame); at the current frame it is

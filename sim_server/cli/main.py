@@ -12,6 +12,11 @@ from sim_server.cli.errors import UserError
 from sim_server.version import __version__
 
 
+# one module per subcommand group, each with add_parser(sub); absent modules are skipped
+SUBCOMMAND_MODULES = ("run_cmd", "verify_cmd", "serve_cmd", "console_cmd", "panel_cmd",
+                      "replay_cmd", "demo_cmd")
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):          # usage errors: one line, exit 2
         self.print_usage(sys.stderr)
@@ -20,13 +25,19 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from sim_server.cli import run_cmd, serve_cmd, verify_cmd
+    import importlib
 
     p = _Parser(prog="udoftt", description="Re-entry and boost flight-simulator server "
                 "(NAVTRADEVCEN 801A, 1962; Martinsen, 1968).")
     p.add_argument("--version", action="version", version=f"udoftt {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for mod in (run_cmd, verify_cmd, serve_cmd):
+    for name in SUBCOMMAND_MODULES:
+        try:
+            mod = importlib.import_module(f"sim_server.cli.{name}")
+        except ModuleNotFoundError as e:
+            if e.name != f"sim_server.cli.{name}":
+                raise
+            continue
         mod.add_parser(sub)
     return p
 

@@ -23,6 +23,8 @@ def add_parser(sub) -> None:
                    help="time-history sample interval for --out .csv (default 1 s)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario value, e.g. --set model.rotation=false")
+    p.add_argument("--script", metavar="FILE", help="fly a pilot script (the console's script "
+                   "language, sim_server.script): `at 185 s bank step 45 deg`, ...")
     p.set_defaults(func=run)
 
 
@@ -87,6 +89,13 @@ def run(args) -> int:
         overrides.append(f'integration.dt="{args.dt!r} s"')
         if not (abs(spf - round(spf)) < 1e-9 and round(spf) >= 1):
             overrides.append(f'integration.frame_rate="{1.0 / args.dt!r} Hz"')
+    script = None
+    if args.script:
+        from sim_server.script import ScriptError, read_script
+        try:
+            script = read_script(args.script)      # a bad line: exit 2 before anything flies
+        except ScriptError as e:
+            raise UserError(str(e)) from None
     sc = load_scenario(args.scenario, overrides)
     doc = resolved_document(args.scenario, overrides)
     out = args.out
@@ -106,11 +115,18 @@ def run(args) -> int:
             recorder = SessionWriter.create(out, sc, sim, driver="run", doc=doc)
         except OSError as e:
             raise UserError(f"--out {out}: {e.strerror}", code=3) from None
+    feeder = None
+    if script is not None:
+        from sim_server.script import FastTimeScript
+        feeder = FastTimeScript(sim, script, warn=lambda m: print(m, file=sys.stderr))
+        feeder.at_boundary()
     rows = []
     if out and out.endswith(".csv"):
         rows.append(_csv_row(sim))
     next_t = args.every
     while sim.step_frame():
+        if feeder is not None:
+            feeder.at_boundary()
         if recorder is not None:
             recorder.after_frame(sim)
         if rows and sim.t_s >= next_t - 1e-9:

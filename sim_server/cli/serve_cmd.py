@@ -29,8 +29,11 @@ def add_parser(sub) -> None:
     p.add_argument("--exit-at-end", action="store_true", help="exit when the scenario ends")
     p.add_argument("--paused", action="store_true", help="start paused")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    p.add_argument("--resume", metavar="FILE", help=argparse_suppress())
-    p.add_argument("--at", type=float, metavar="T", help=argparse_suppress())
+    p.add_argument("--stats-dump", metavar="FILE",
+                   help="at exit, write every frame's start lateness and CPU time (benchmarks)")
+    p.add_argument("--resume", metavar="FILE",
+                   help="rewind: start from the state of this recorded session at --at T")
+    p.add_argument("--at", type=float, metavar="T", help="with --resume: sim time in seconds")
     p.set_defaults(func=serve)
 
     r = sub.add_parser("router", help="a Zenoh router for consoles and panels on other hosts")
@@ -70,9 +73,9 @@ def serve(args) -> int:
     from sim_server.scenario.loader import load_scenario, resolved_document
     from sim_server.server.loop import Server, install_signal_handlers
 
-    if args.resume:
-        raise UserError("--resume: rewinding from a session arrives with replay (not in this build)", 3)
     speed = _speed(args.speed)
+    if args.resume:
+        return _serve_resumed(args, speed)
     overrides = list(args.set)
     if args.rate is not None:
         if not (math.isfinite(args.rate) and 50.0 <= args.rate <= 100.0):
@@ -93,7 +96,7 @@ def serve(args) -> int:
         srv = Server(sc, doc, sim_id=args.id, speed=speed, listen=listen, connect=args.connect,
                      sessions_dir=args.sessions_dir, state_rate_hz=args.state_rate,
                      exit_at_end=args.exit_at_end, record=not args.no_record,
-                     start_paused=args.paused)
+                     start_paused=args.paused, stats_dump=args.stats_dump)
     except ValueError as e:
         raise UserError(f"{args.scenario}: {e}") from None
     except OSError as e:
@@ -109,6 +112,50 @@ def serve(args) -> int:
     print(f"udoftt serve: {sc.name} as sim id {srv.sim_id} on {', '.join(listen)}, "
           f"{srv.rate_hz:g} Hz, speed {srv._speed_value()}; "
           f"session {srv.session_path or '(not recorded)'}", flush=True)
+    return srv.serve_forever()
+
+
+def _serve_resumed(args, speed) -> int:
+    """`serve --resume FILE --at T`: the instructor's back-up-and-try-again."""
+    from sim_server.bus import BusError
+    from sim_server.cli.errors import UserError
+    from sim_server.replay import refly_until, scenario_of
+    from sim_server.scenario.loader import ScenarioError
+    from sim_server.server.loop import Server, install_signal_handlers
+    from sim_server.session.format import SessionError
+    from sim_server.session.reader import read_session
+    from sim_server.simulation import snapshot_to_record
+
+    if args.at is None or not (math.isfinite(args.at) and args.at >= 0.0):
+        raise UserError("--resume needs --at T (sim seconds, >= 0)")
+    try:
+        parent = read_session(args.resume)
+        if args.scenario not in (parent.header.get("scenario_name"), "-"):
+            raise UserError(f"--resume {args.resume}: the recording flew "
+                            f"{parent.header.get('scenario_name')!r}, not {args.scenario!r} "
+                            "(give its name or -)")
+        scenario = scenario_of(parent)
+        sim = refly_until(parent, args.at)
+    except (SessionError, ScenarioError) as e:
+        raise UserError(str(e)) from None
+    listen = args.listen or [schema.DEFAULT_ENDPOINT]
+    sim_id = args.id or parent.header.get("sim_id") or scenario.name
+    srv = Server(scenario, parent.header.get("scenario_doc"), sim_id=sim_id, speed=speed,
+                 listen=listen, connect=args.connect, sessions_dir=args.sessions_dir,
+                 state_rate_hz=args.state_rate, exit_at_end=args.exit_at_end,
+                 record=not args.no_record, start_paused=args.paused, parent=args.resume,
+                 sim=sim, header_extra={"start_snapshot": snapshot_to_record(sim.snapshot()),
+                                        "resume_at_s": args.at},
+                 stats_dump=args.stats_dump)
+    try:
+        srv.open()
+    except BusError as e:
+        srv.close()
+        raise UserError(f"zenoh: {e}", 3) from None
+    install_signal_handlers(srv)
+    print(f"udoftt serve: resumed {args.resume} at t = {sim.t_s:g} s (frame {sim.frame}, epoch "
+          f"{sim.epoch}) as sim id {srv.sim_id} on {', '.join(listen)}; session "
+          f"{srv.session_path or '(not recorded)'}", flush=True)
     return srv.serve_forever()
 
 

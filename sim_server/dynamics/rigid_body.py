@@ -19,8 +19,9 @@ Physics, per evaluation:
 - atmosphere at the geometric altitude above the ellipsoid/sphere (us76 converts to
   geopotential altitude itself, checkcases.md 4);
 - aerodynamics of :class:`GenericVehicle`: drag along -v_air, constant body-axis force and
-  moment coefficients, damping Clp Clr Cmq Cnp Cnr with b/2V and cbar/2V (inertial rates,
-  V floored, checkcases.md 5.2);
+  moment coefficients, damping Clp Clr Cmq Cnp Cnr with b/2V and cbar/2V (V floored,
+  checkcases.md 5.2) on the inertial body rates, or on the rates relative to the Earth
+  (w - C_body<-ECI (0, 0, omega)) with damping_rates_frame = "earth";
 - gravitation in ECI: inverse_square (mu/r^2), j2 (WGS-84 a and J2, `zonal_gravity.gravity_j2`),
   constant (g_constant along local down) or none. Integrated in ECI, so the centrifugal and
   Coriolis terms appear by themselves (checkcases.md 3);
@@ -156,8 +157,11 @@ def make_derivative(model: ModelOptions, vehicle: GenericVehicle, controller=Non
     cl0, cm0, cn0 = vehicle.c_l, vehicle.c_m, vehicle.c_n
     clp, clr, cmq, cnp, cnr = vehicle.clp, vehicle.clr, vehicle.cmq, vehicle.cnp, vehicle.cnr
     v_floor = vehicle.rate_airspeed_floor_ft_s
+    if vehicle.damping_rates_frame not in ("inertial", "earth"):
+        raise ValueError(f"unknown damping_rates_frame {vehicle.damping_rates_frame!r}")
+    om_damp = omega if vehicle.damping_rates_frame == "earth" else 0.0
     has_moments = any(c != 0.0 for c in (cl0, cm0, cn0, clp, clr, cmq, cnp, cnr))
-    sqrt, sin, cos, atan2, asin = math.sqrt, math.sin, math.cos, math.atan2, math.asin
+    sqrt, sin, cos, atan2 = math.sqrt, math.sin, math.cos, math.atan2
 
     def f(t, y, cmd, out=None):
         x, yy, z, vx, vy, vz, q0, q1, q2, q3, p, q, r, _heat = y
@@ -230,9 +234,12 @@ def make_derivative(model: ModelOptions, vehicle: GenericVehicle, controller=Non
             vf = v_air if v_air > v_floor else v_floor
             kb = 0.5 * b_ref / vf
             kc = 0.5 * c_ref / vf
-            ml = qs * b_ref * (cl0 + (clp * p + clr * r) * kb)
-            mm = qs * c_ref * (cm0 + cmq * q * kc)
-            mn = qs * b_ref * (cn0 + (cnp * p + cnr * r) * kb)
+            pd = p - c13 * om_damp         # rates in the damping terms (inertial: om_damp 0)
+            qd = q - c23 * om_damp
+            rd = r - c33 * om_damp
+            ml = qs * b_ref * (cl0 + (clp * pd + clr * rd) * kb)
+            mm = qs * c_ref * (cm0 + cmq * qd * kc)
+            mn = qs * b_ref * (cn0 + (cnp * pd + cnr * rd) * kb)
         else:
             ml = mm = mn = 0.0
 

@@ -70,7 +70,7 @@ VEHICLES: dict[str, GliderVehicle] = {
 _GLIDER_KEYS = ("kind", "name", "wing_loading", "gx", "gy", "gz", "nose_radius")
 _GENERIC_KEYS = ("kind", "name", "mass", "ixx", "iyy", "izz", "ixy", "ixz", "iyz", "ref_area",
                  "span", "chord", "cd", "cx", "cy", "cz", "c_l", "c_m", "c_n", "clp", "clr",
-                 "cmq", "cnp", "cnr", "rate_airspeed_floor")
+                 "cmq", "cnp", "cnr", "rate_airspeed_floor", "damping_rates")
 _REPORT_INITIAL_KEYS = ("form", "altitude", "speed", "speed_kind", "flight_path_angle",
                         "latitude", "longitude", "heading", "alpha", "beta", "bank", "body_rates",
                         "rates_frame")
@@ -933,6 +933,8 @@ class _Builder:
         floor = self.quantity(t, P + ("rate_airspeed_floor",), "speed",
                               d.rate_airspeed_floor_ft_s, lo=0, hi=1000, lo_open=True,
                               unit="ft/s", what="an airspeed floor")
+        damping_rates = self.choice(t, P + ("damping_rates",), RATES_FRAMES,
+                                    d.damping_rates_frame)
         a, b, c = inertia["ixx"], inertia["iyy"], inertia["izz"]
         xy, xz, yz = inertia["ixy"], inertia["ixz"], inertia["iyz"]
         det = a * (b * c - yz * yz) - xy * (xy * c + xz * yz) - xz * (xy * yz + b * xz)
@@ -946,7 +948,8 @@ class _Builder:
         return GenericVehicle(
             name=name, mass_slug=mass, ixx_slug_ft2=a, iyy_slug_ft2=b, izz_slug_ft2=c,
             ixy_slug_ft2=xy, ixz_slug_ft2=xz, iyz_slug_ft2=yz, ref_area_ft2=area, span_ft=span,
-            chord_ft=chord, rate_airspeed_floor_ft_s=floor, **coeffs,
+            chord_ft=chord, rate_airspeed_floor_ft_s=floor, damping_rates_frame=damping_rates,
+            **coeffs,
         )
 
     def controller(self, doc: dict) -> Controller:

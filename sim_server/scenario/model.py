@@ -109,7 +109,8 @@ class GenericVehicle:
     - moments about the centre of mass: L = qbar S b Cl, M = qbar S cbar Cm, N = qbar S b Cn
       with Cl = c_l + Clp p b/2V + Clr r b/2V, Cm = c_m + Cmq q cbar/2V,
       Cn = c_n + Cnp p b/2V + Cnr r b/2V (damping derivatives per radian, p q r the body
-      rates relative to inertial space, V floored at `rate_airspeed_floor_ft_s`).
+      rates relative to inertial space, or to the Earth with damping_rates_frame = "earth";
+      V floored at `rate_airspeed_floor_ft_s`).
     """
     name: str = "generic"
     mass_slug: float = 1.0
@@ -135,6 +136,7 @@ class GenericVehicle:
     cnp: float = 0.0
     cnr: float = 0.0
     rate_airspeed_floor_ft_s: float = 0.5  # V floor in p b/2V, q cbar/2V, r b/2V
+    damping_rates_frame: str = "inertial"  # p q r in the damping terms: inertial | earth
 
     @property
     def weight_lb(self) -> float:

@@ -60,10 +60,11 @@ class Server:
                  speed: float | None = 1.0, listen=(schema.DEFAULT_ENDPOINT,), connect=(),
                  sessions_dir: str = "sessions", state_rate_hz: float = 10.0,
                  exit_at_end: bool = False, record: bool = True, parent: str | None = None,
-                 start_paused: bool = False, log=print):
+                 start_paused: bool = False, log=print, stats_dump: str | None = None,
+                 sim: Simulation | None = None, header_extra: dict | None = None):
         self.scenario = scenario
         self.doc = doc
-        self.sim = Simulation(scenario)
+        self.sim = sim if sim is not None else Simulation(scenario)
         self.sim_id = sim_id or scenario.name
         self.rate_hz = 1.0 / self.sim.frame_time(1)
         self.pacer = Pacer(self.rate_hz, speed)
@@ -81,6 +82,9 @@ class Server:
         self._status: dict = {}
         self._lateness: list = []
         self._cpu: list = []
+        self.stats_dump = stats_dump            # benchmarks: every frame's lateness and CPU
+        self._all_lateness: list = []
+        self._all_cpu: list = []
         self._frames_stepped = 0
         self._events_sent = 0
         self._limits = {"limit_heating": False, "limit_qbar": False, "limit_load_factor": False}
@@ -97,7 +101,11 @@ class Server:
                 n += 1
             self.writer = SessionWriter.create(self.session_path, scenario, self.sim, "serve",
                                                doc=doc, sim_id=self.sim_id,
-                                               state_rate_hz=state_rate_hz, parent=parent)
+                                               state_rate_hz=state_rate_hz, parent=parent,
+                                               extra=header_extra)
+            if sim is not None:
+                # a resumed core's history is in the parent's file, not this one
+                self.writer.sync_after_reset(self.sim)
         self._update_every()
 
     # ----- Zenoh -------------------------------------------------------------------------
@@ -206,6 +214,7 @@ class Server:
         deadline and step."""
         sim = self.sim
         self._drain_commands()
+        self._events_sent = len(sim.events)        # a resumed core's history is not news
         self._publish_frame(force=True)
         last_stats = last_idle_pub = time.monotonic()
         try:
@@ -291,6 +300,9 @@ class Server:
     def _publish_stats(self) -> None:
         lat = self._lateness[-5000:]
         cpu = self._cpu[-5000:]
+        if self.stats_dump:
+            self._all_lateness += self._lateness
+            self._all_cpu += self._cpu
         self._lateness, self._cpu = [], []
         with self._lock:
             clients = len(self._clients)
@@ -353,6 +365,9 @@ class Server:
                 self._count("commands_rejected")
                 self._reply(query, self._reject_ack(cmd.id, cmd.origin, "the scenario has ended"))
                 continue
+            if cmd.at_event is not None:
+                self._schedule_on_event(cmd, query)
+                continue
             if cmd.at_frame is not None:
                 frame = cmd.at_frame
             elif cmd.at_sim_time_s is not None:
@@ -376,6 +391,23 @@ class Server:
             if sim.ended:             # an abort
                 self.run_state = "ended"
         return accepted
+
+    def _schedule_on_event(self, cmd, query) -> None:
+        """An event-relative command (a script's `at first altitude minimum ...`): into the
+        core's event schedule, so it takes effect at the boundary after the detection, the
+        same frame as in `run --script` or a scenario's at_event command."""
+        pc = PendingCommand(cmd.kind, cmd.op, math.radians(cmd.value_deg),
+                            math.radians(cmd.rate_deg_s), cmd.mode, cmd.id,
+                            cmd.origin or "anonymous")
+        try:
+            self.sim.schedule_on_event(cmd.at_event, pc)
+        except ValueError as e:
+            self._count("commands_rejected")
+            self._reply(query, self._reject_ack(cmd.id, cmd.origin, f"{cmd.kind}.at_event: {e}"))
+            return
+        self._count("commands_accepted")
+        self._reply(query, {"v": schema.SCHEMA_VERSION, "id": cmd.id, "origin": cmd.origin,
+                            "accepted": True, "at_event": cmd.at_event, "epoch": self.sim.epoch})
 
     def _count(self, key: str) -> None:
         with self._lock:
@@ -446,6 +478,7 @@ class Server:
         elif ctl.op == "stop":
             self._stop.set()
         ok.update(frame=sim.frame, epoch=sim.epoch, t_s=sim.t_s, run_state=self.run_state)
+        self._publish_status()
         return ok
 
     def _after_reset(self, kind: str, data: dict) -> None:
@@ -462,6 +495,15 @@ class Server:
         self._publish_frame(force=True)
 
     def close(self) -> None:
+        if self.stats_dump:
+            import json
+            self._all_lateness += self._lateness
+            self._all_cpu += self._cpu
+            with open(self.stats_dump, "w") as f:
+                json.dump({"lateness_s": self._all_lateness, "cpu_s": self._all_cpu,
+                           "overruns_total": self.pacer.overruns_total, "slips": self.pacer.slips,
+                           "frames": self._frames_stepped}, f)
+            self.stats_dump = None
         if self.writer is not None:
             stats = getattr(self, "last_stats", {})
             self.writer.close(self.sim, {"overruns_total": self.pacer.overruns_total,

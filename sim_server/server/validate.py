@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import msgpack
 
 from sim_server import schema
+from sim_server.scenario.model import EVENT_NAMES
 
 _LIMITS = dict(max_str_len=1024, max_bin_len=0, max_array_len=64, max_map_len=32, max_ext_len=0)
 _ID_RE = re.compile(r"^[A-Za-z0-9_.:@/+-]{0,128}$")
@@ -33,6 +34,7 @@ class Command:
     origin: str = ""
     at_frame: int | None = None
     at_sim_time_s: float | None = None
+    at_event: str | None = None
 
 
 @dataclass(frozen=True)
@@ -109,9 +111,14 @@ def parse_command(buf) -> Command:
     origin = _string(d, "origin", kind)
     if len(origin) > 64:
         raise Rejected(f"{kind}.origin: at most 64 characters")
-    at_frame = at_t = None
-    if "at_frame" in d and "at_sim_time_s" in d:
-        raise Rejected(f"{kind}: give at_frame or at_sim_time_s, not both")
+    at_frame = at_t = at_event = None
+    if sum(k in d for k in ("at_frame", "at_sim_time_s", "at_event")) > 1:
+        raise Rejected(f"{kind}: give at most one of at_frame, at_sim_time_s, at_event")
+    if "at_event" in d:
+        at_event = d["at_event"]
+        if at_event not in EVENT_NAMES:
+            raise Rejected(f"{kind}.at_event: expected one of {', '.join(EVENT_NAMES)}, "
+                           f"got {at_event!r:.40}")
     if "at_frame" in d:
         f = d["at_frame"]
         if isinstance(f, bool) or not isinstance(f, int) or f < 0 or f > 2 ** 53:
@@ -141,7 +148,7 @@ def parse_command(buf) -> Command:
                 raise Rejected(f"{kind}.rate_deg_s: {rate:g} is outside 0 < r <= {schema.RATE_MAX_DEG_S:g}")
         elif "rate_deg_s" in d:
             raise Rejected(f"{kind}.rate_deg_s: only for op = ramp")
-        return Command(kind, op, value, rate, "", cid, origin, at_frame, at_t)
+        return Command(kind, op, value, rate, "", cid, origin, at_frame, at_t, at_event)
     for k in ("value_deg", "rate_deg_s"):
         if k in d:
             raise Rejected(f"{kind}.{k}: not used by kind = {kind}")
@@ -151,10 +158,10 @@ def parse_command(buf) -> Command:
             raise Rejected(f"mode.mode: expected one of {', '.join(schema.GUIDANCE_MODES)}, got {mode!r:.40}")
         if d.get("op", "set") != "set":
             raise Rejected("mode.op: only set")
-        return Command("mode", "set", 0.0, 0.0, mode, cid, origin, at_frame, at_t)
+        return Command("mode", "set", 0.0, 0.0, mode, cid, origin, at_frame, at_t, at_event)
     if "op" in d or "mode" in d:
         raise Rejected("abort: takes no op or mode")
-    return Command("abort", "set", 0.0, 0.0, "", cid, origin, at_frame, at_t)
+    return Command("abort", "set", 0.0, 0.0, "", cid, origin, at_frame, at_t, at_event)
 
 
 _CTL_FIELDS = set(schema.CONTROL_FIELDS)

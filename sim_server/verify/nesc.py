@@ -129,8 +129,8 @@ def data_dir_candidates() -> list[Path]:
     if env:
         out.append(Path(env))
     root = _repo_root()
-    out += [root.parent / "shared" / "data" / "nesc", Path.cwd().parent / "shared" / "data" / "nesc",
-            root / "tests" / "data" / "nesc"]
+    shared = Path("shared") / "data" / "nesc"
+    out += [root.parent / shared, Path.cwd().parent / shared, root / "tests" / "data" / "nesc"]
     return out
 
 
@@ -276,7 +276,8 @@ class VariableResult:
 
     @property
     def failed(self) -> bool:
-        return self.status == "FAIL"
+        """FAIL, or a required variable we do not produce (9.3, "missing")."""
+        return self.status in ("FAIL", "missing")
 
     @property
     def normalized(self) -> float:
@@ -291,55 +292,76 @@ class CaseResult:
     results: list[VariableResult]
     ours: Trajectory | None = None
     reference: dict[int, dict[str, list[float]]] = field(default_factory=dict)
+    # the 1-s samples the bar used: sim -> variable -> values, and ours
+    ref_samples: dict[int, dict[str, list[float | None]]] = field(default_factory=dict)
+    our_samples: dict[str, list[float] | None] = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
         return not any(r.failed for r in self.results)
 
 
+def reference_band(case: int, var: Variable, ref: dict[int, dict[str, list[float | None]]],
+                   k: int, t: float) -> tuple[list[int], float, float, float, float] | None:
+    """The reference set at sample k and its band (9.2, 9.3): (sims, lo, hi, m, base).
+
+    For Euler angles lo and hi are wrapped differences from SIM 5 and `base` is SIM 5's value
+    (subtract it from ours, wrapped, before comparing); otherwise base is 0. None when no
+    simulation of the set has a value at this sample.
+    """
+    sims, vals = [], []
+    for s in sorted(ref):
+        col = ref[s].get(var.name)
+        if col is None or col[k] is None or excluded(case, s, var.name, t):
+            continue
+        sims.append(s)
+        vals.append(col[k])
+    if not vals:
+        return None
+    base = 0.0
+    if var.name in ANGLE_VARIABLES:
+        col5 = ref.get(REFERENCE_SIM, {}).get(var.name)
+        if col5 is None or col5[k] is None:
+            raise ValueError(f"case {case}: SIM {REFERENCE_SIM} has no {var.name} at t = {t:g} s "
+                             "to difference angles against")
+        base = col5[k]
+        vals = [wrap_deg(x - base) for x in vals]
+    lo, hi = min(vals), max(vals)
+    return sims, lo, hi, max(var.tol, K_SPREAD * (hi - lo)), base
+
+
 def judge_variable(case: int, var: Variable, ours: list[float] | None,
                    ref: dict[int, dict[str, list[float | None]]],
                    times: tuple[float, ...] = SAMPLE_TIMES_S) -> VariableResult | None:
     """Apply the bar of 9.3 to one variable; None if no reference simulation provides it."""
-    providers = [s for s in sorted(ref) if var.name in ref[s]]
+    providers = tuple(s for s in sorted(ref) if var.name in ref[s])
     if not providers:
         return None
     if ours is None:
-        return VariableResult(case, var, "FAIL" if var.required else "skipped", math.inf,
-                              sims=tuple(providers)) if var.required else \
-            VariableResult(case, var, "skipped", sims=tuple(providers))
+        return VariableResult(case, var, "missing" if var.required else "skipped",
+                              sims=providers)
     angle = var.name in ANGLE_VARIABLES
-    base = ref.get(REFERENCE_SIM, {}).get(var.name) if angle else None
-    if angle and base is None:
-        raise ValueError(f"case {case}: SIM {REFERENCE_SIM} has no {var.name} to difference "
-                         "angles against")
     worst, t_worst, use, t_use = 0.0, times[0], 0.0, times[0]
     used: set[int] = set()
     sim5 = ref.get(REFERENCE_SIM, {}).get(var.name)
     dev5 = None
     for k, t in enumerate(times):
-        vals = []
-        for s in providers:
-            x = ref[s][var.name][k]
-            if x is None or excluded(case, s, var.name, t):
-                continue
-            vals.append(x)
-            used.add(s)
-        if not vals:
+        band = reference_band(case, var, ref, k, t)
+        if band is None:
             continue
+        sims, lo, hi, m, base = band
+        used.update(sims)
         y = ours[k]
         if sim5 is not None and sim5[k] is not None:
             d5 = abs(wrap_deg(y - sim5[k]) if angle else y - sim5[k])
             dev5 = d5 if dev5 is None else max(dev5, d5)
         if angle:
-            vals = [wrap_deg(x - base[k]) for x in vals]
-            y = wrap_deg(y - base[k])
-        lo, hi = min(vals), max(vals)
-        m = max(var.tol, K_SPREAD * (hi - lo))
-        excess = max(0.0, (lo - m) - y, y - (hi + m))
-        if not math.isfinite(y):
-            excess = math.inf
-        outside = max(0.0, lo - y, y - hi) / m
+            y = wrap_deg(y - base)
+        if math.isfinite(y):
+            excess = max(0.0, (lo - m) - y, y - (hi + m))
+            outside = max(0.0, lo - y, y - hi) / m
+        else:
+            excess = outside = math.inf
         if excess > worst:
             worst, t_worst = excess, t
         if outside > use:
@@ -354,12 +376,14 @@ def judge_case(case: int, ours: Trajectory, reference: dict[int, dict[str, list[
     ref_s = {s: sample_columns(cols, SAMPLE_TIMES_S, VARIABLE_NAMES)
              for s, cols in reference.items()}
     results = []
+    our_s = {}
     for var in VARIABLES:
-        r = judge_variable(case, var, ours.sample(var.name, SAMPLE_TIMES_S), ref_s)
+        our_s[var.name] = ours.sample(var.name, SAMPLE_TIMES_S)
+        r = judge_variable(case, var, our_s[var.name], ref_s)
         if r is not None:
             results.append(r)
     return CaseResult(case, scenario_name or CASES[case][1], tuple(sorted(reference)), results,
-                      ours, reference)
+                      ours, reference, ref_s, our_s)
 
 
 @dataclass
@@ -412,7 +436,7 @@ def _num(x: float) -> str:
 def format_line(r: VariableResult) -> str:
     v = r.variable
     unit = f" {v.unit}" if v.unit else ""
-    if r.status in ("missing", "skipped") or not math.isfinite(r.worst_excess):
+    if r.status in ("missing", "skipped"):
         status = "FAIL (missing)" if r.failed else "skipped (missing, optional)"
         return f"case {r.case:02d}  {v.name:34} missing  {status}"
     return (f"case {r.case:02d}  {v.name:34} worst_excess {_num(r.worst_excess)}{unit} at "
@@ -446,18 +470,36 @@ _PLOT_PANELS = (
 )
 
 
+def _save_png(fig, path: Path) -> None:
+    """Save a figure as a small palette PNG (256 colours, about a third of the RGBA size)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    try:
+        from PIL import Image
+    except ImportError:                       # pragma: no cover - Pillow comes with matplotlib
+        Path(path).write_bytes(buf.getvalue())
+        return
+    buf.seek(0)
+    with Image.open(buf) as im:
+        im.convert("RGB").quantize(colors=256, method=Image.Quantize.FASTOCTREE).save(
+            path, optimize=True)
+
+
+_COLORS = {1: "C0", 2: "C1", 3: "C2", 4: "C3", 5: "C4", 6: "C5"}
+
+
 def plot_case(c: CaseResult, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(3, 4, figsize=(12.5, 7.2), dpi=72)
-    colors = {1: "C0", 2: "C1", 3: "C2", 4: "C3", 5: "C4", 6: "C5"}
+    fig, axes = plt.subplots(3, 4, figsize=(12.0, 7.0), dpi=70)
+    fig.subplots_adjust(left=0.06, right=0.985, bottom=0.07, top=0.9, wspace=0.28, hspace=0.36)
     for ax, (name, title) in zip(axes.flat, _PLOT_PANELS):
         for s, cols in sorted(c.reference.items()):
             if name in cols:
-                ax.plot(cols["time"], cols[name], "-", color=colors.get(s, "C7"), lw=1.0,
-                        alpha=0.8, label=f"sim {s}")
+                ax.plot(cols["time"], cols[name], "-", color=_COLORS.get(s, "C7"), lw=1.0,
+                        label=f"sim {s}")
         if c.ours is not None:
             col = c.ours.column(name)
             if col is not None:
@@ -471,8 +513,62 @@ def plot_case(c: CaseResult, path: Path) -> None:
     axes.flat[0].legend(fontsize=7, ncol=2)
     fig.suptitle(f"NESC case {c.case:02d} ({c.scenario}): ours (dashed) vs the reference "
                  "simulations", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path)
+    _save_png(fig, path)
+    plt.close(fig)
+
+
+def plot_case_band(c: CaseResult, path: Path) -> None:
+    """Differences from SIM 5 at the 1-s samples: the reference set, ours and the band."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    by_name = {v.name: v for v in VARIABLES}
+    fig, axes = plt.subplots(3, 4, figsize=(12.0, 7.0), dpi=70)
+    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.07, top=0.9, wspace=0.32, hspace=0.36)
+    times = SAMPLE_TIMES_S
+    for ax, (name, title) in zip(axes.flat, _PLOT_PANELS):
+        var = by_name[name]
+        base5 = c.ref_samples.get(REFERENCE_SIM, {}).get(name)
+        ax.set_title(f"{title}: minus SIM 5", fontsize=9)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+        ax.yaxis.get_offset_text().set_fontsize(7)
+        if base5 is None:
+            continue
+
+        def d(x, k):
+            return wrap_deg(x - base5[k]) if name in ANGLE_VARIABLES else x - base5[k]
+        tb, lo_m, hi_m = [], [], []
+        for k, t in enumerate(times):
+            band = reference_band(c.case, var, c.ref_samples, k, t)
+            if band is None or base5[k] is None:
+                continue
+            _sims, lo, hi, m, base = band
+            shift = 0.0 if name in ANGLE_VARIABLES else base5[k]
+            tb.append(t)
+            lo_m.append(lo - m - shift)
+            hi_m.append(hi + m - shift)
+        ax.fill_between(tb, lo_m, hi_m, color="0.85", label="band (lo - m, hi + m)")
+        for s in sorted(c.ref_samples):
+            col = c.ref_samples[s].get(name)
+            if col is None:
+                continue
+            pts = [(t, d(col[k], k)) for k, t in enumerate(times)
+                   if col[k] is not None and base5[k] is not None
+                   and not excluded(c.case, s, name, t)]
+            if pts:
+                ax.plot(*zip(*pts), "-", color=_COLORS.get(s, "C7"), lw=1.0, label=f"sim {s}")
+        ours = c.our_samples.get(name)
+        if ours is not None:
+            pts = [(t, d(ours[k], k)) for k, t in enumerate(times) if base5[k] is not None]
+            ax.plot(*zip(*pts), "--", color="k", lw=1.3, label="udoftt")
+    for ax in axes[-1]:
+        ax.set_xlabel("t, s", fontsize=8)
+    axes.flat[0].legend(fontsize=7, ncol=2)
+    fig.suptitle(f"NESC case {c.case:02d} ({c.scenario}): differences from SIM 5 at the 1-s "
+                 "samples, with the pass band (excluded series not shown)", fontsize=10)
+    _save_png(fig, path)
     plt.close(fig)
 
 
@@ -495,7 +591,8 @@ def write_nesc_report(rep: NescReport, docs: Path, plots: bool = True) -> Path:
         "",
         "Reference: NASA/TM-2015-218675 (Murri, Jackson, Shelton et al., 2015), trajectories of "
         "the six participating simulations as redistributed in `nasa/simupy-flight` "
-        f"(data read from `{rep.data_dir.name}`, see `shared/data/nesc/README.md`). The cases "
+        f"(data read from `{'/'.join(rep.data_dir.resolve().parts[-3:])}`, see "
+        "`shared/data/nesc/README.md`). The cases "
         "are the shipped scenarios `nesc01`-`nesc10` (generic rigid body, ECI position and "
         "velocity, quaternion attitude, RK4 at 5 ms; WGS-84 + J2 or the round Earth + 1/r^2; "
         "US 1976 atmosphere; Table 73 constants).",
@@ -515,7 +612,8 @@ def write_nesc_report(rep: NescReport, docs: Path, plots: bool = True) -> Path:
         cs = "all" if cases == frozenset(CASES) else ", ".join(str(c) for c in sorted(cases))
         lines.append(f"- case(s) {cs}, sim {s}{' (t = 0 only)' if t0 else ''}: {reason}")
     lines += ["", "## Summary", "",
-              "| case | scenario | sims | variables | failed | worst margin use (variable) | result |",
+              "| case | scenario | sims | variables | failed | worst margin use (variable) "
+              "| result |",
               "| --- | --- | --- | --- | --- | --- | --- |"]
     for c in rep.cases:
         judged = [r for r in c.results if r.status in ("PASS", "FAIL")]
@@ -528,9 +626,12 @@ def write_nesc_report(rep: NescReport, docs: Path, plots: bool = True) -> Path:
         lines += ["", f"## Case {c.case:02d} (`{c.scenario}`)", ""]
         if plots:
             name = f"nesc_{c.case:02d}.png"
+            band_name = f"nesc_{c.case:02d}_band.png"
             try:
                 plot_case(c, docs / name)
-                lines += [f"![case {c.case:02d}]({name})", ""]
+                plot_case_band(c, docs / band_name)
+                lines += [f"![case {c.case:02d}]({name})", "",
+                          f"![case {c.case:02d}, differences from SIM 5]({band_name})", ""]
             except ImportError:
                 pass
         lines += ["| variable | abs_tol | reference set | worst excess | at t, s | x tol | "
@@ -539,7 +640,7 @@ def write_nesc_report(rep: NescReport, docs: Path, plots: bool = True) -> Path:
         for r in c.results:
             v = r.variable
             unit = f" {v.unit}" if v.unit else ""
-            if not math.isfinite(r.worst_excess) or r.status in ("missing", "skipped"):
+            if r.status in ("missing", "skipped"):
                 lines.append(f"| `{v.name}` | {v.tol:g}{unit} | - | missing | - | - | - | - | "
                              f"{r.status} |")
                 continue

@@ -1,0 +1,135 @@
+"""Real-time pacing at 1x and 100 Hz: jitter, overruns, CPU per frame, command latency.
+
+    python bench/bench_realtime.py [--seconds 300]
+
+Runs, in the same run and at the same time: (1) `udoftt serve case3` at 1x, 100 Hz, state
+published every frame, recording on, with a client that puts a command every 0.5 s and times
+until the first state frame showing it; (2) a bare 100 Hz loop (the same Pacer, no work) as
+the machine's own noise floor (product.md: the VMs here stall whole processes). Then the
+highest sustained speed factor: the server at `--speed max` for 10 s.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+import msgpack
+
+BARE = """
+import json, sys, time
+from sim_server.server.pacing import Pacer
+p = Pacer(100.0, 1.0)
+lat = []
+end = time.monotonic() + float(sys.argv[1])
+while time.monotonic() < end:
+    l, _ = p.wait_for_next()
+    lat.append(l)
+json.dump({"lateness_s": lat, "overruns_total": p.overruns_total, "slips": p.slips}, open(sys.argv[2], "w"))
+"""
+
+
+def pct(xs, p):
+    xs = sorted(xs)
+    return xs[min(len(xs) - 1, int(p * (len(xs) - 1) + 0.5))] if xs else float("nan")
+
+
+def free_port():
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def serve(args, tmp, extra):
+    port = free_port()
+    ep = f"tcp/127.0.0.1:{port}"
+    dump = os.path.join(tmp, f"stats-{port}.json")
+    proc = subprocess.Popen([sys.executable, "-m", "sim_server", "serve", "case3", "--listen", ep,
+                             "--id", "bench", "--sessions-dir", os.path.join(tmp, "sessions"),
+                             "--stats-dump", dump, *extra], stdout=subprocess.DEVNULL)
+    return proc, ep, dump
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seconds", type=float, default=300.0)
+    a = ap.parse_args()
+    from sim_server.bus import client_session
+
+    tmp = tempfile.mkdtemp(prefix="udoftt-bench-")
+    bare_out = os.path.join(tmp, "bare.json")
+    bare = subprocess.Popen([sys.executable, "-c", BARE, str(a.seconds), bare_out])
+    proc, ep, dump = serve(a, tmp, ["--speed", "1"])
+    time.sleep(1.0)
+    z = client_session(ep)
+    pending = {}
+    lat_ms = []
+    lock = threading.Lock()
+
+    def on_state(s):
+        now = time.monotonic()
+        m = msgpack.unpackb(s.payload.to_bytes())
+        lc = m.get("last_command")
+        if lc:
+            with lock:
+                t0 = pending.pop(lc["id"], None)
+            if t0 is not None:
+                lat_ms.append(1e3 * (now - t0))
+    z.declare_subscriber("udoftt/bench/state", on_state)
+    t_end = time.monotonic() + a.seconds
+    i = 0
+    while time.monotonic() < t_end:
+        i += 1
+        cid = f"b{i}"
+        msg = msgpack.packb({"v": 1, "id": cid, "origin": "bench", "kind": "beta", "op": "set",
+                             "value_deg": 0.01 * (i % 2)})
+        with lock:
+            pending[cid] = time.monotonic()
+        z.put("udoftt/bench/cmd", msg)
+        time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(30)
+    bare.wait(60)
+    z.close()
+    srv = json.load(open(dump))
+    b = json.load(open(bare_out))
+    ms = lambda x: 1e3 * x   # noqa: E731
+    L, C, B = srv["lateness_s"], srv["cpu_s"], b["lateness_s"]
+    print(f"duration {a.seconds:.0f} s at 1x, 100 Hz, state every frame, recording on")
+    print(f"server: {srv['frames']:,} frames, overruns {srv['overruns_total']}, slips {srv['slips']}, "
+          f"frame-start lateness p50 {ms(pct(L, .5)):.3f} ms, p99 {ms(pct(L, .99)):.3f} ms, "
+          f"max {ms(max(L)):.1f} ms, >1 ms late {100 * sum(x > 1e-3 for x in L) / len(L):.2f} %")
+    print(f"bare loop: {len(B):,} frames, overruns {b['overruns_total']}, slips {b['slips']}, "
+          f"lateness p50 {ms(pct(B, .5)):.3f} ms, p99 {ms(pct(B, .99)):.3f} ms, max {ms(max(B)):.1f} ms, "
+          f">1 ms late {100 * sum(x > 1e-3 for x in B) / len(B):.2f} %")
+    print(f"CPU per frame: p50 {ms(pct(C, .5)):.3f} ms, p99 {ms(pct(C, .99)):.3f} ms, max {ms(max(C)):.2f} ms")
+    print(f"command latency ({len(lat_ms)} commands): p50 {pct(lat_ms, .5):.2f} ms "
+          f"({pct(lat_ms, .5) / 10:.2f} frames), p99 {pct(lat_ms, .99):.2f} ms ({pct(lat_ms, .99) / 10:.2f} frames)")
+
+    # highest sustained speed factor
+    proc, ep, dump = serve(a, tmp, ["--speed", "max", "--no-record"])
+    time.sleep(2.0)
+    z = client_session(ep)
+    st = lambda: msgpack.unpackb(next(iter(z.get("udoftt/bench/status", timeout=5))).ok.payload.to_bytes())  # noqa: E731
+    s0, t0 = st(), time.monotonic()
+    time.sleep(10.0)
+    s1, t1 = st(), time.monotonic()
+    z.close()
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(30)
+    fps = (s1["frame"] - s0["frame"]) / (t1 - t0)
+    print(f"speed max: {fps:,.0f} frames/s = {fps / 100:.0f}x real time at 100 Hz (dt 0.01 s)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,100 @@
+"""Spherical geometry for the range display: great circles, cross range, hull, graticule."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def central_angle(lat1, lon1, lat2, lon2):
+    """Great-circle central angle (haversine form, stable for small angles), radians."""
+    s1 = np.sin(0.5 * (np.asarray(lat2) - lat1))
+    s2 = np.sin(0.5 * (np.asarray(lon2) - lon1))
+    a = s1 * s1 + np.cos(lat1) * np.cos(lat2) * s2 * s2
+    return 2.0 * np.arcsin(np.minimum(1.0, np.sqrt(a)))
+
+
+def unit_vectors(lat, lon):
+    lat, lon = np.asarray(lat, float), np.asarray(lon, float)
+    return np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], axis=-1)
+
+
+def signed_cross_range(track_lat, track_lon, lat, lon):
+    """Signed angular distance (rad) from points to a ground-track polyline: + right of the
+    direction of travel, - left. The distance is to the nearest segment's great circle, the
+    foot clamped to the segment."""
+    tr = unit_vectors(track_lat, track_lon)            # (K, 3)
+    pts = np.atleast_2d(unit_vectors(lat, lon))        # (M, 3)
+    if tr.shape[0] < 2:
+        return np.zeros(pts.shape[0])
+    a, b = tr[:-1], tr[1:]
+    nrm = np.cross(a, b)                               # (K-1, 3) normal of each segment
+    nn = np.linalg.norm(nrm, axis=1)
+    good = nn > 1e-15
+    a, b, nrm = a[good], b[good], nrm[good] / nn[good, None]
+    seg = np.arccos(np.clip(np.sum(a * b, axis=1), -1.0, 1.0))
+    out = np.empty(pts.shape[0])
+    for j, p in enumerate(pts):
+        s = nrm @ p                                    # sin(cross-track angle), + left of a->b
+        xt = np.arcsin(np.clip(s, -1.0, 1.0))
+        foot = p - s[:, None] * nrm
+        foot /= np.maximum(np.linalg.norm(foot, axis=1), 1e-15)[:, None]
+        along_a = np.arccos(np.clip(np.sum(foot * a, axis=1), -1.0, 1.0))
+        along_b = np.arccos(np.clip(np.sum(foot * b, axis=1), -1.0, 1.0))
+        inside = np.abs(along_a + along_b - seg) < 1e-9 + 1e-6 * seg
+        da = np.arccos(np.clip(a @ p, -1.0, 1.0))
+        db = np.arccos(np.clip(b @ p, -1.0, 1.0))
+        dist = np.where(inside, np.abs(xt), np.minimum(da, db))
+        i = int(np.argmin(dist))
+        sign = -1.0 if s[i] > 0 else 1.0               # left of travel is +s: report right as +
+        out[j] = sign * dist[i]
+    return out
+
+
+def local_xy(lat0, lon0, lat, lon):
+    """Azimuthal-equidistant (x east, y north) angles about (lat0, lon0), radians."""
+    c = central_angle(lat0, lon0, lat, lon)
+    az = np.arctan2(np.sin(np.asarray(lon) - lon0) * np.cos(lat),
+                    np.cos(lat0) * np.sin(lat) - np.sin(lat0) * np.cos(lat) * np.cos(np.asarray(lon) - lon0))
+    return c * np.sin(az), c * np.cos(az)
+
+
+def from_local_xy(lat0, lon0, x, y):
+    c = np.hypot(x, y)
+    az = np.arctan2(x, y)
+    lat = np.arcsin(np.sin(lat0) * np.cos(c) + np.cos(lat0) * np.sin(c) * np.cos(az))
+    lon = lon0 + np.arctan2(np.sin(az) * np.sin(c) * np.cos(lat0),
+                            np.cos(c) - np.sin(lat0) * np.sin(lat))
+    return lat, (lon + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Indices of the convex hull (counter-clockwise, Andrew's monotone chain) of (M, 2) points."""
+    pts = np.asarray(points, float)
+    order = np.lexsort((pts[:, 1], pts[:, 0]))
+    if len(order) < 3:
+        return order
+
+    def cross(o, a, b):
+        return (pts[a, 0] - pts[o, 0]) * (pts[b, 1] - pts[o, 1]) - \
+            (pts[a, 1] - pts[o, 1]) * (pts[b, 0] - pts[o, 0])
+    lower, upper = [], []
+    for i in order:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], i) <= 0:
+            lower.pop()
+        lower.append(i)
+    for i in order[::-1]:
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], i) <= 0:
+            upper.pop()
+        upper.append(i)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def graticule(lat_step=10.0, lon_step=10.0, lat_limit=80.0, samples=73):
+    """Lines of latitude and longitude (degrees) for a map without tiles."""
+    lines = []
+    lons = np.linspace(-180.0, 180.0, samples)
+    for la in np.arange(-lat_limit, lat_limit + 1e-9, lat_step):
+        lines.append(np.column_stack([np.full_like(lons, la), lons]))
+    lats = np.linspace(-lat_limit, lat_limit, samples)
+    for lo in np.arange(-180.0, 180.0, lon_step):
+        lines.append(np.column_stack([lats, np.full_like(lats, lo)]))
+    return lines

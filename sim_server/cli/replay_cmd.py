@@ -1,0 +1,70 @@
+"""`udoftt replay FILE`: re-fly a recorded session and compare, or re-publish it."""
+from __future__ import annotations
+
+import math
+import sys
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("replay", help="replay a recorded session (--verify: re-fly and compare)",
+                       description="Re-simulate a session file from its header and applied "
+                       "commands and compare every recorded state frame (exact by default).")
+    p.add_argument("file", help="a session file (.msgpack)")
+    p.add_argument("--verify", action="store_true", help="re-fly and compare every state frame")
+    p.add_argument("--tolerance", type=float, default=0.0, metavar="X",
+                   help="relative tolerance per field (cross-platform use); default exact")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="perturb a scenario value before re-flying (e.g. model.g0=\"32.2 ft/s^2\")")
+    p.add_argument("--publish", action="store_true", help="re-publish the recording on Zenoh")
+    p.add_argument("--speed", default="1", metavar="X", help="with --publish: speed factor")
+    p.add_argument("--to-rrd", metavar="FILE", help="write the panel's views to an .rrd file")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from sim_server.cli.errors import UserError
+    from sim_server.replay import describe_mismatch, verify
+    from sim_server.scenario.loader import ScenarioError
+    from sim_server.session.format import SessionError
+    from sim_server.session.reader import read_session
+
+    if not (args.verify or args.publish or args.to_rrd):
+        raise UserError("replay: say what to do: --verify, --publish or --to-rrd FILE")
+    if not (math.isfinite(args.tolerance) and 0.0 <= args.tolerance < 1.0):
+        raise UserError(f"--tolerance: expected 0 <= X < 1, got {args.tolerance}")
+    try:
+        session = read_session(args.file)
+    except SessionError as e:
+        raise UserError(str(e)) from None
+    if session.torn_bytes:
+        print(f"{args.file}: torn last record ({session.torn_bytes} bytes) ignored", file=sys.stderr)
+    status = 0
+    if args.verify:
+        tty = sys.stderr.isatty()
+        prog = (lambda n, tot: print(f"\rcompared {n}/{tot} frames", end="", file=sys.stderr)) if tty else None
+        try:
+            res = verify(session, args.tolerance, args.set, progress=prog)
+        except ScenarioError as e:
+            raise UserError(f"{args.file}: recorded scenario: {e}") from None
+        except SessionError as e:
+            raise UserError(str(e)) from None
+        if tty:
+            print("\r" + " " * 40 + "\r", end="", file=sys.stderr)
+        if res.mismatch is not None:
+            for line in describe_mismatch(res, args.file):
+                print(line)
+            return 1
+        mode = "exactly" if args.tolerance == 0.0 else f"within {args.tolerance:g}"
+        print(f"{args.file}: {res.frames_compared} state frames re-flown {mode} "
+              f"(scenario {res.scenario.name}, {len(session.of_type('command'))} commands)")
+    if args.to_rrd:
+        try:
+            from instruments.panel import session_to_rrd
+        except ImportError:
+            raise UserError("--to-rrd: the panel is not available in this build", 3) from None
+        session_to_rrd(args.file, args.to_rrd)
+        print(f"wrote {args.to_rrd}")
+    if args.publish:
+        from sim_server.replay_publish import publish
+        status = publish(session, args)
+    return status

@@ -1,0 +1,215 @@
+"""Re-fly a recorded session through the same stepping core and compare every state frame.
+
+A session file holds the resolved scenario document, every applied command with its (epoch,
+frame), every control action (reset, snapshot, restore) and state frames. Re-flying applies
+the non-scenario commands at their recorded frames (the scenario's own schedule is applied by
+the core itself), repeats resets and restores, and compares each recorded state frame with the
+one the core produces. Same platform: exact; elsewhere `tolerance` (relative, per field).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from sim_server.commands import PendingCommand
+from sim_server.scenario.loader import scenario_from_dict
+from sim_server.session.format import NOT_COMPARED, SessionError
+from sim_server.session.reader import Session
+from sim_server.session.writer import _plain
+from sim_server.simulation import Simulation, snapshot_from_record
+
+# recorded per-frame fields that describe the driver, not the flight
+_SKIP = set(NOT_COMPARED) | {"type", "run_state", "server"}
+
+
+@dataclass
+class Mismatch:
+    epoch: int
+    frame: int
+    t_s: float
+    fields: list            # (name, recorded, re-flown)
+    note: str = ""
+
+
+@dataclass
+class ReplayResult:
+    frames_compared: int
+    mismatch: Mismatch | None
+    scenario: object
+    end_reason: str
+
+
+def _apply_overrides(doc: dict, overrides) -> dict:
+    """`--set key=value` on the recorded document (to perturb a model constant)."""
+    import copy
+    import tomllib
+
+    doc = copy.deepcopy(doc)
+    for item in overrides or ():
+        if "=" not in item:
+            raise SessionError(f"--set {item!r}: expected KEY=VALUE")
+        k, v = item.split("=", 1)
+        try:
+            value = tomllib.loads(f"v = {v}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = v
+        node = doc
+        parts = k.strip().split(".")
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+            if not isinstance(node, dict):
+                raise SessionError(f"--set {k}: {p} is not a table")
+        node[parts[-1]] = value
+    return doc
+
+
+def scenario_of(session: Session, overrides=()):
+    doc = session.header.get("scenario_doc")
+    if not isinstance(doc, dict):
+        raise SessionError(f"{session.path}: the header carries no scenario document")
+    return scenario_from_dict(_apply_overrides(doc, overrides), session.path,
+                              source_text=session.header.get("scenario_text") or "")
+
+
+def _equal(a, b, tol: float) -> bool:
+    if isinstance(a, float) and isinstance(b, float):
+        if tol == 0.0:
+            return a == b or (math.isnan(a) and math.isnan(b))
+        return abs(a - b) <= tol * max(1.0, abs(a), abs(b))
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_equal(x, y, tol) for x, y in zip(a, b))
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_equal(a[k], b[k], tol) for k in a)
+    return a == b
+
+
+class Refly:
+    """Drive a Simulation through a session's records."""
+
+    def __init__(self, session: Session, overrides=()):
+        self.session = session
+        self.scenario = scenario_of(session, overrides)
+        self.sim = Simulation(self.scenario)
+        start = session.header.get("start_snapshot")
+        if start is not None:          # a rewound session starts from its parent's state
+            self.sim.restore(snapshot_from_record(start), new_epoch=False)
+        self.snapshots: dict = {}
+
+    def advance_to(self, epoch: int, frame: int) -> bool:
+        sim = self.sim
+        if epoch != sim.epoch:
+            return False
+        while sim.frame < frame:
+            if not sim.step_frame():
+                break
+        return sim.frame == frame
+
+    def apply(self, rec: dict) -> None:
+        """Apply a command or control record at its frame."""
+        sim = self.sim
+        kind = rec.get("type")
+        if kind == "command":
+            if str(rec.get("id", "")).startswith("scenario-") and rec.get("origin") == "scenario":
+                return                                  # the core applies its own schedule
+            if not self.advance_to(rec.get("epoch", 0), rec["frame"]):
+                raise SessionError(f"{self.session.path}: command at epoch {rec.get('epoch')} "
+                                   f"frame {rec['frame']} cannot be reached (now {sim.epoch}/{sim.frame})")
+            sim.schedule_command(rec["frame"], PendingCommand(
+                rec["kind"], rec.get("op", "set"), math.radians(rec.get("value_deg", 0.0)),
+                math.radians(rec.get("rate_deg_s", 0.0)), rec.get("mode", ""), rec.get("id", ""),
+                rec.get("origin", "")))
+        elif kind == "control":
+            action = rec.get("action")
+            if action in ("reset", "restore", "snapshot"):
+                self.advance_to(rec.get("epoch", sim.epoch), rec["frame"])
+            if action == "reset":
+                sim.reset()
+            elif action == "snapshot":
+                self.snapshots[rec["data"]["snapshot_id"]] = sim.snapshot()
+            elif action == "restore":
+                snap = self.snapshots.get(rec["data"].get("snapshot_id"))
+                if snap is None:
+                    raise SessionError(f"{self.session.path}: restore of unknown snapshot "
+                                       f"{rec['data'].get('snapshot_id')!r}")
+                sim.restore(snap)
+
+    def state_now(self) -> dict:
+        return _plain(self.sim.outputs())
+
+
+def verify(session: Session, tolerance: float = 0.0, overrides=(), progress=None) -> ReplayResult:
+    r = Refly(session, overrides)
+    sim = r.sim
+    compared = 0
+    states = [x for x in session.records if x.get("type") == "state"]
+    n_states = len(states)
+    for rec in session.records:
+        t = rec.get("type")
+        if t in ("command", "control"):
+            r.apply(rec)
+            continue
+        if t != "state":
+            continue
+        ep, fr = rec.get("epoch", 0), rec.get("frame", 0)
+        if not r.advance_to(ep, fr):
+            return ReplayResult(compared, Mismatch(ep, fr, rec.get("t_s", float("nan")), [],
+                                f"the re-flown session is at epoch {sim.epoch} frame {sim.frame} "
+                                f"({sim.end_reason or 'running'}); the recording has this frame"),
+                                r.scenario, sim.end_reason)
+        ours = r.state_now()
+        diffs = []
+        for k, v in rec.items():
+            if k in _SKIP:
+                continue
+            if k not in ours:
+                if k in ("last_command",):
+                    continue
+                diffs.append((k, v, "(absent)"))
+            elif not _equal(v, ours[k], tolerance):
+                diffs.append((k, v, ours[k]))
+        compared += 1
+        if progress and compared % 200 == 0:
+            progress(compared, n_states)
+        if diffs:
+            return ReplayResult(compared, Mismatch(ep, fr, rec.get("t_s", float("nan")), diffs),
+                                r.scenario, sim.end_reason)
+    return ReplayResult(compared, None, r.scenario, sim.end_reason)
+
+
+def refly_until(session: Session, t_s: float) -> Simulation:
+    """The core as it was at the first frame >= t_s of the recording's last epoch (rewind):
+    every command and control recorded before that point is applied, nothing after it."""
+    r = Refly(session)
+    sim = r.sim
+    target = sim.frame_at_or_after(t_s)
+    acts = [x for x in session.records if x.get("type") in ("command", "control")]
+    last_epoch = max([x.get("epoch", 0) for x in session.records
+                      if x.get("type") in ("command", "control", "state")] or [sim.epoch])
+    for rec in acts:
+        if rec.get("epoch", 0) == last_epoch and rec.get("frame", 0) >= target:
+            break
+        r.apply(rec)
+    if sim.epoch != last_epoch or sim.frame > target:
+        raise SessionError(f"{session.path}: sim time {t_s:g} s is not in the recording's last "
+                           f"epoch (now epoch {sim.epoch} frame {sim.frame})")
+    while sim.frame < target and sim.step_frame():
+        pass
+    if sim.frame < target:
+        raise SessionError(f"{session.path}: the flight ended ({sim.end_reason}) before "
+                           f"{t_s:g} s (at {sim.t_s:g} s)")
+    return sim
+
+
+def describe_mismatch(res: ReplayResult, path: str) -> list[str]:
+    m = res.mismatch
+    lines = [f"{path}: replay differs at epoch {m.epoch} frame {m.frame} (t = {m.t_s:.2f} s), "
+             f"after {res.frames_compared - 1} matching frames"]
+    if m.note:
+        lines.append(f"  {m.note}")
+    for name, rec, ours in m.fields[:12]:
+        lines.append(f"  {name}: recorded {rec!r}, re-flown {ours!r}")
+    if len(m.fields) > 12:
+        lines.append(f"  ... and {len(m.fields) - 12} more fields")
+    opts = asdict(res.scenario.model)
+    lines.append("  model options: " + ", ".join(f"{k}={v}" for k, v in opts.items() if k != "wind"))
+    return lines
