@@ -45,6 +45,7 @@ class Footprint:
     ref_index: int                 # the wings-level trajectory at the alpha in force
     max_right: int                 # index of the largest cross range to the right
     max_left: int
+    nominal: Prediction | None = None   # the predicted landing (commands in force + schedule)
 
     @property
     def end_lat_deg(self):
@@ -68,12 +69,26 @@ def sweep_grid(alpha_in_force_deg: float, banks_deg=DEFAULT_BANKS_DEG,
 
 def compute(model: FlightModel, start: StartState, *, end_alt_ft: float = 100_000.0,
             banks_deg=DEFAULT_BANKS_DEG, alphas_deg=DEFAULT_ALPHAS_DEG, dt_s: float = 5.0,
-            grid=None) -> Footprint:
+            grid=None, nominal: bool = False, schedule=(), events_seen=()) -> Footprint:
+    """Fly the sweep in one batch. With `nominal`, trajectory 0 of the batch is the predicted
+    landing: the commands in force and then `schedule` (the rest of the scenario's commands);
+    it is not part of the footprint's hull (`Footprint.nominal`)."""
     alpha_c = math.degrees(start.alpha_cmd_rad)
     a_deg, b_deg = grid if grid is not None else sweep_grid(alpha_c, banks_deg, alphas_deg)
     a_deg, b_deg = np.asarray(a_deg, float), np.asarray(b_deg, float)
-    pred = propagate(model, start, np.radians(a_deg), np.radians(b_deg),
-                     np.full(a_deg.shape, start.beta_cmd_rad), end_alt_ft=end_alt_ft, dt_s=dt_s)
+    a_all, b_all = np.radians(a_deg), np.radians(b_deg)
+    off = 0
+    mask = None
+    if nominal:
+        a_all = np.concatenate([[start.alpha_cmd_rad], a_all])
+        b_all = np.concatenate([[start.bank_cmd_rad], b_all])
+        mask = np.zeros(a_all.shape, bool)
+        mask[0] = True
+        off = 1
+    pred_all = propagate(model, start, a_all, b_all, np.full(a_all.shape, start.beta_cmd_rad),
+                         end_alt_ft=end_alt_ft, dt_s=dt_s, schedule=schedule if nominal else (),
+                         events_seen=events_seen, schedule_mask=mask)
+    pred = pred_all.subset(slice(off, None))
     rng = pred.range_nmi(model.radius_ft)
     # reference: wings level at the alpha in force (or the nearest alpha of the grid)
     wl = np.where(b_deg == 0.0)[0]
@@ -105,7 +120,8 @@ def compute(model: FlightModel, start: StartState, *, end_alt_ft: float = 100_00
     left = int(cand[np.argmin(xr_nmi[cand])])
     return Footprint(pred, a_deg, b_deg, admissible, rng, xr_nmi,
                      np.degrees(pred.lat_end_rad[hull]), np.degrees(pred.lon_end_rad[hull]),
-                     max_bank, ref, right, left)
+                     max_bank, ref, right, left,
+                     pred_all.subset(slice(0, 1)) if nominal else None)
 
 
 def cross_range_by_bank(model: FlightModel, start: StartState, banks_deg, *,

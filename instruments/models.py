@@ -32,7 +32,7 @@ def _atm_1962(h):
     """(rho, a) of the NAVTRADEVCEN 1962 atmosphere, as sim_server.planet.atmosphere_1962."""
     h = np.asarray(h, dtype=float)
     hc = np.maximum(h, 0.0)
-    x = np.clip(0.2 * hc - 5_000.0, 0.0, 8_000.0)     # X(h) of Eq. 2.11: 0 / 0.2h - 5000 / 8000
+    x = np.minimum(np.maximum(0.2 * hc - 5_000.0, 0.0), 8_000.0)     # X(h) of Eq. 2.11: 0 / 0.2h - 5000 / 8000
     rho = atmosphere_1962.RHO0_SLUG_FT3 * np.exp(-hc / (atmosphere_1962.H0_FT - x))
     t = np.interp(hc, _T_BREAKS_FT, _T_VALUES_R)
     return rho, atmosphere_1962.SOUND_K * np.sqrt(t)

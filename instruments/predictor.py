@@ -8,8 +8,9 @@ commands (the ideal controller's steady state; its 21 s short-period transients 
 The report commands the Euler bank phi while the lift vector turns with the wind-axis bank mu;
 with beta = 0, phi = atan2(cos(gamma) sin(mu), cos(alpha) cos(gamma) cos(mu) - sin(alpha)
 sin(gamma)), which `mu_from_euler_bank` inverts, so a held phi flies the same lift direction
-as the 6-DOF vehicle holding phi. Integration: classical RK4 at a fixed step (default 2 s) in
-an inertial frame that coincides with the earth-fixed frame at the prediction's start; each
+as the 6-DOF vehicle holding phi. Integration: classical RK4 at a fixed step (default 5 s, the
+report's own step; 0.5 s and 8 s land within 0.1 n.mi. of it) in an inertial frame that
+coincides with the earth-fixed frame at the prediction's start; each
 trajectory ends at the altitude crossing (interpolated within the step), at ground contact or
 after `t_max_s`. Its error against the full 6-DOF model is measured in tests/test_predictor.py
 (and quoted in docs/panel.md).
@@ -121,6 +122,16 @@ class Prediction:
                 np.append(self.hist_lat[ok, i], self.lat_end_rad[i]),
                 np.append(self.hist_lon[ok, i], self.lon_end_rad[i]))
 
+    def subset(self, sel) -> "Prediction":
+        """The trajectories `sel` (a slice or index array) of the batch."""
+        return Prediction(self.t0_s, self.lat0_rad, self.lon0_rad, self.alpha_rad[sel],
+                          self.bank_rad[sel], self.t_end_s[sel], self.lat_end_rad[sel],
+                          self.lon_end_rad[sel], self.v_end_ft_s[sel], self.gamma_end_rad[sel],
+                          self.alt_end_ft[sel], self.reason[sel], self.peak_heat[sel],
+                          self.peak_qbar[sel], self.peak_load_g[sel], self.hist_t,
+                          self.hist_alt[:, sel], self.hist_v[:, sel], self.hist_lat[:, sel],
+                          self.hist_lon[:, sel], self.steps)
+
     def range_nmi(self, radius_ft: float) -> np.ndarray:
         """Great-circle range from the prediction's start point to each end point."""
         from instruments.geo import central_angle
@@ -146,14 +157,25 @@ def _wrap_pi(a):
 
 
 class _Derivative:
+    """dy/dt of the batch; `trig` holds cos/sin of the held alpha, beta and Euler bank."""
+
     def __init__(self, model: FlightModel):
         self.m = model
         self.om = model.omega_rad_s
         self.k = model.aero_scale
         self.const_g = model.gravity == "constant"
+        v = model.vehicle
+        self.cx, self.cz0, self.cz1, self.cz1m = v.cx, v.cz0, v.cz1, v.cz1m
+        self.cz2, self.cz2m, self.mfloor = v.cz2, v.cz2m, v.mach_floor
 
-    def __call__(self, y, alpha, beta, phi, extras=False):
+    @staticmethod
+    def trig(alpha, beta, phi):
+        return (alpha, np.abs(alpha), np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta),
+                np.cos(phi), np.sin(phi))
+
+    def __call__(self, y, trig, extras=False):
         x, yy, z, vx, vy, vz = y
+        alpha, aabs, ca, sa, cb, sb, cp, sp = trig
         m, om = self.m, self.om
         r2 = x * x + yy * yy + z * z
         r = np.sqrt(r2)
@@ -161,38 +183,50 @@ class _Derivative:
         vax, vay, vaz = vx + om * yy, vy - om * x, vz         # V_a = V - Omega x r
         v = np.sqrt(vax * vax + vay * vay + vaz * vaz)
         tx, ty, tz = vax / v, vay / v, vaz / v                # x_w
-        sg = tx * ux + ty * uy + tz * uz
-        gamma = np.arcsin(np.clip(sg, -1.0, 1.0))
-        # vertical lift direction n0 (up, normal to V_a) and the right wing at mu = 0
+        sg = tx * ux + ty * uy + tz * uz                      # sin(gamma), air-relative
+        # vertical lift direction n0 (up, normal to V_a) and the right wing e at mu = 0
         nx, ny, nz = ux - sg * tx, uy - sg * ty, uz - sg * tz
-        nn = np.sqrt(nx * nx + ny * ny + nz * nz)
-        nx, ny, nz = nx / nn, ny / nn, nz / nn
+        cg = np.sqrt(nx * nx + ny * ny + nz * nz)             # = cos(gamma)
+        nx, ny, nz = nx / cg, ny / cg, nz / cg
         ex, ey, ez = ty * nz - tz * ny, tz * nx - tx * nz, tx * ny - ty * nx   # x_w x n0
-        mu = mu_from_euler_bank(phi, alpha, gamma)
-        cm, sm = np.cos(mu), np.sin(mu)
+        # wind-axis bank mu for the held Euler bank (mu_from_euler_bank, without the angles)
+        a_ = cg * cp
+        b_ = ca * cg * sp
+        rr_ = np.sqrt(a_ * a_ + b_ * b_)
+        s_e = -sa * sg * sp / rr_
+        c_e = np.sqrt(1.0 - s_e * s_e)
+        cd_, sd_ = a_ / rr_, b_ / rr_
+        cm = cd_ * c_e - sd_ * s_e
+        sm = sd_ * c_e + cd_ * s_e
         # wind axes at mu: y_w = cos(mu) e - sin(mu) n0, z_w = -(cos(mu) n0 + sin(mu) e)
-        ywx, ywy, ywz = cm * ex - sm * nx, cm * ey - sm * ny, cm * ez - sm * nz
-        zwx, zwy, zwz = -(cm * nx + sm * ex), -(cm * ny + sm * ey), -(cm * nz + sm * ez)
         h = r - m.radius_ft
         rho, a_snd = m.rho_sound(h)
         qbar = 0.5 * rho * v * v
         mach = v / a_snd
-        cxw, cyw, czw = m.wind_coefficients(alpha, beta, mach)
+        mf = np.maximum(mach, self.mfloor)
+        cz = self.cz0 - (self.cz1 + self.cz1m / mf) * alpha - (self.cz2 + self.cz2m / mf) * alpha * aabs
+        cx = self.cx
+        cxw = ca * cb * cx + sa * cb * cz
+        cyw = -ca * sb * cx - sa * sb * cz
+        czw = -sa * cx + ca * cz
         qk = qbar * self.k
+        f_t = qk * cxw
+        f_e = qk * (cyw * cm - czw * sm)
+        f_n = qk * (-cyw * sm - czw * cm)
         if self.const_g:
             g = m.g_constant_ft_s2
             gx, gy, gz = -g * ux, -g * uy, -g * uz
         else:
             gk = m.mu_ft3_s2 / (r2 * r)
             gx, gy, gz = -gk * x, -gk * yy, -gk * z
-        ax = qk * (cxw * tx + cyw * ywx + czw * zwx) + gx
-        ay = qk * (cxw * ty + cyw * ywy + czw * zwy) + gy
-        az = qk * (cxw * tz + cyw * ywz + czw * zwz) + gz
+        ax = f_t * tx + f_e * ex + f_n * nx + gx
+        ay = f_t * ty + f_e * ey + f_n * ny + gy
+        az = f_t * tz + f_e * ez + f_n * nz + gz
         d = np.stack((vx, vy, vz, ax, ay, az))
         if not extras:
             return d
-        load = qbar * m.load_factor_coefficient(alpha, mach) / m.vehicle.wing_loading_psf
-        return d, h, v, gamma, qbar, m.heating(rho, v), load
+        load = qbar * np.sqrt(cx * cx + cz * cz) / m.vehicle.wing_loading_psf
+        return d, h, v, np.arcsin(np.clip(sg, -1.0, 1.0)), qbar, m.heating(rho, v), load
 
 
 def start_vectors(model: FlightModel, s: StartState):
@@ -211,14 +245,15 @@ def start_vectors(model: FlightModel, s: StartState):
 
 
 def propagate(model: FlightModel, start: StartState, alpha_rad, bank_rad, beta_rad=None, *,
-              schedule=(), events_seen=(), end_alt_ft: float = 100_000.0, dt_s: float = 2.0,
+              schedule=(), events_seen=(), end_alt_ft: float = 100_000.0, dt_s: float = 5.0,
               t_max_s: float = 8_000.0, record_every: int = 1, stop_on_pullout: bool = False,
-              starts=None) -> Prediction:
+              starts=None, schedule_mask=None) -> Prediction:
     """Fly N trajectories from `start` (or from per-trajectory `starts` = (pos (3,N), vel (3,N))
     in the start's frame), each holding its alpha / beta / Euler bank, to `end_alt_ft`.
 
     `stop_on_pullout` ends a trajectory when its flight-path angle, having been negative,
-    comes back to zero (used for the recovery ceiling)."""
+    comes back to zero (used for the recovery ceiling). `schedule_mask` (bool per trajectory)
+    says which trajectories follow the schedule (default: all); the others hold their commands."""
     alpha = np.array(alpha_rad, dtype=float).ravel()
     bank = np.array(bank_rad, dtype=float).ravel()
     n = max(alpha.size, bank.size)
@@ -257,7 +292,10 @@ def propagate(model: FlightModel, start: StartState, alpha_rad, bank_rad, beta_r
     tau = 0.0
     k = 0
 
+    follows = np.ones(n, dtype=bool) if schedule_mask is None else np.asarray(schedule_mask, bool)
+
     def apply(c: Command, mask_idx):
+        mask_idx = mask_idx[follows[mask_idx]]
         if mask_idx.size == 0:
             return
         axis = c.kind
@@ -308,8 +346,9 @@ def propagate(model: FlightModel, start: StartState, alpha_rad, bank_rad, beta_r
                 put(axis, idx, np.where(done, ramp_target[axis][idx], cur + np.sign(diff) * step))
                 ramp_target[axis][idx[done]] = np.nan
         a, b, p = cmd["alpha"][active], cmd["beta"][active], cmd["bank"][active]
+        tr = f.trig(a, b, p)
         ya = y[:, active]
-        k1, h, v, gam, qb, heat, load = f(ya, a, b, p, extras=True)
+        k1, h, v, gam, qb, heat, load = f(ya, tr, extras=True)
         if k % record_every == 0:
             la, lo = ecef_latlon(ya, tau)
             row = np.full((4, n), np.nan)
@@ -343,15 +382,16 @@ def propagate(model: FlightModel, start: StartState, alpha_rad, bank_rad, beta_r
                 keep = ~up
                 active, ya, k1 = active[keep], ya[:, keep], k1[:, keep]
                 a, b, p = a[keep], b[keep], p[keep]
+                tr = tuple(c[keep] for c in tr)
                 h = h[keep]
                 if not active.size:
                     break
         hs = dt_s
         if timed and t + 1e-9 < timed[0].at_s < t + dt_s - 1e-9:
             hs = timed[0].at_s - t                     # land on the next command's time
-        k2 = f(ya + 0.5 * hs * k1, a, b, p)
-        k3 = f(ya + 0.5 * hs * k2, a, b, p)
-        k4 = f(ya + hs * k3, a, b, p)
+        k2 = f(ya + 0.5 * hs * k1, tr)
+        k3 = f(ya + 0.5 * hs * k2, tr)
+        k4 = f(ya + hs * k3, tr)
         yn = ya + (hs / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         hn = np.sqrt(yn[0] ** 2 + yn[1] ** 2 + yn[2] ** 2) - model.radius_ft
         tau_n = tau + hs
@@ -359,13 +399,13 @@ def propagate(model: FlightModel, start: StartState, alpha_rad, bank_rad, beta_r
         if crossed.any():
             w = (h[crossed] - end_alt_ft) / (h[crossed] - hn[crossed])
             yc = ya[:, crossed] + w * (yn[:, crossed] - ya[:, crossed])
-            _d, hc, vc, gc, *_ = f(yc, a[crossed], b[crossed], p[crossed], extras=True)
+            _d, hc, vc, gc, *_ = f(yc, tuple(c[crossed] for c in tr), extras=True)
             finish(active[crossed], yc, tau + w * hs, hc, vc, gc, 1)
         y[:, active] = yn
         keep = ~crossed
         if tau_n >= t_max_s - 1e-9 and keep.any():
             idx = active[keep]
-            _d, hk, vk, gk, *_ = f(yn[:, keep], a[keep], b[keep], p[keep], extras=True)
+            _d, hk, vk, gk, *_ = f(yn[:, keep], tuple(c[keep] for c in tr), extras=True)
             finish(idx, yn[:, keep], tau_n, hk, vk, gk, 3)
             keep[:] = False
         active = active[keep]
@@ -379,7 +419,7 @@ def propagate(model: FlightModel, start: StartState, alpha_rad, bank_rad, beta_r
 
 
 def predict_landing(model: FlightModel, scenario, start: StartState, events_seen=(), *,
-                    end_alt_ft: float | None = None, dt_s: float = 2.0) -> Prediction:
+                    end_alt_ft: float | None = None, dt_s: float = 5.0) -> Prediction:
     """The predicted landing point: the commands in force and the rest of the schedule."""
     if end_alt_ft is None:
         end_alt_ft = end_altitude(scenario)

@@ -80,6 +80,7 @@ class ServerLink:
         self.acks: collections.deque = collections.deque(maxlen=1000)
         self.presence: collections.deque = collections.deque(maxlen=100)   # True/False changes
         self.server_alive: bool | None = None
+        self._zenoh = zenoh
         k = lambda s: schema.key(sim_id, s)   # noqa: E731
         self._subs = [
             z.declare_subscriber(k("state"), self._on_state),
@@ -88,7 +89,6 @@ class ServerLink:
             z.liveliness().declare_subscriber(k("alive/server"), self._on_alive, history=True),
         ]
         self._token = z.liveliness().declare_token(k(f"alive/client/{origin}"))
-        self._zenoh = zenoh
 
     # ----- Zenoh threads: store only ---------------------------------------------------------
     def _on_state(self, sample) -> None:
@@ -180,7 +180,9 @@ def connect(endpoint: str | None, sim_id: str | None, origin: str, wait_s: float
     try:
         z = client_session(endpoint)
     except BusError as e:
-        raise ConsoleError(f"zenoh: {e}", 3) from None
+        bad_input = str(e).startswith("bad endpoint")
+        raise ConsoleError(f"--connect {endpoint}: {e}" if bad_input else f"zenoh: {e}",
+                           2 if bad_input else 3) from None
     try:
         st = discover(z, sim_id, wait_s)
         link = ServerLink(z, st["sim_id"], origin)

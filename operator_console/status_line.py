@@ -42,7 +42,7 @@ def format_status(state: dict | None, last: str = "", connected: bool = True) ->
                 f" | h {_num(state, 'alt_ft', ',.0f')} ft V {_num(state, 'v_rel_ft_s', ',.0f')} ft/s"
                 f" gamma {_num(state, 'gamma_deg', '+.3f')} alpha {_num(state, 'alpha_deg', '.2f')}"
                 f" beta {_num(state, 'beta_deg', '+.2f')} bank {_num(state, 'bank_deg', '+.1f')}"
-                f" q {_num(state, 'qbar_psf', '.1f')} psf Q {_num(state, 'heat_btu_ft2_s', '.0f')}")
+                f" q {_num(state, 'qbar_psf', '.1f')} psf Q {_num(state, 'heat_btu_ft2_s', '.0f')} BTU/ft2/s")
     if not connected:
         head = "SERVER GONE | " + head
     return head + (f" | {last}" if last else "")

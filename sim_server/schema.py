@@ -133,9 +133,10 @@ CONTROL_OPS = {
     "snapshot": "save the full simulation state; the reply carries its `snapshot_id`",
     "restore": "restore `snapshot_id` (a new epoch); never from a client payload",
     "stop": "end the session cleanly (trailer written) and exit",
+    "seek": "replay --publish only: jump to sim time `value` s",
 }
 CONTROL_FIELDS = {"v": ("int", "schema version"), "op": ("str", " | ".join(CONTROL_OPS)),
-                  "n": ("int", "for step"), "value": ("x or 'max'", "for speed"),
+                  "n": ("int", "for step"), "value": ("x, 'max' or s", "for speed; for seek the sim time"),
                   "snapshot_id": ("str", "for restore"), "origin": ("str", "who sent it")}
 STATS_FIELDS = {
     "v": ("int", "schema version"), "frames": ("int", "frames stepped since start"),

@@ -29,6 +29,7 @@ a wait takes effect when the condition is seen, which live is a few frames later
 from __future__ import annotations
 
 import math
+import os as _os
 import re
 from dataclasses import dataclass
 
@@ -282,8 +283,26 @@ def parse_script(text: str, source: str = "<script>") -> Script:
     return Script(source, tuple(items))
 
 
+def shipped_script_path(name: str) -> str | None:
+    """`case3` -> the shipped scenarios/scripts/case3.script (also inside a wheel)."""
+    from sim_server.scenario.loader import shipped_scenarios_dir
+
+    folder = shipped_scenarios_dir()
+    if folder is None or not re.fullmatch(r"[A-Za-z0-9_-]+", name):
+        return None
+    p = folder / "scripts" / f"{name}.script"
+    return str(p) if p.is_file() else None
+
+
 def read_script(path: str) -> Script:
-    """Read and parse a script file (an unreadable file is a ScriptError too)."""
+    """Read and parse a script file, or a shipped script by name (`case3`, `skip_damping`);
+    an unreadable file is a ScriptError too."""
+    if "/" not in path and not path.endswith(".script") and not _os.path.exists(path):
+        shipped = shipped_script_path(path)
+        if shipped is None:
+            raise ScriptError(f"{path}: no such script file (nor a shipped script name; a value "
+                              "containing \"/\" or ending in .script is a path)")
+        path = shipped
     try:
         with open(path, encoding="utf-8") as fh:
             text = fh.read(1_000_001)

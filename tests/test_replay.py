@@ -122,3 +122,44 @@ def test_rewind_reproduces_the_original_from_t(tmp_path):
     p = udoftt("replay", str(child.session_files()[0]), "--verify")
     assert p.returncode == 0, p.stdout + p.stderr
     child.stop()
+
+
+@pytest.mark.slow
+def test_replay_publish_looks_like_a_server(tmp_path):
+    import subprocess
+    import sys
+
+    from server_harness import free_port
+    from sim_server.bus import client_session
+
+    port = free_port()
+    ep = f"tcp/127.0.0.1:{port}"
+    path = os.path.join(REPO, "tests", "sessions", "case3_scripted.msgpack")
+    proc = subprocess.Popen([sys.executable, "-m", "sim_server", "replay", path, "--publish",
+                             "--speed", "50", "--listen", ep], cwd=REPO, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT)
+    try:
+        z = client_session(ep)
+        end = time.monotonic() + 20
+        while not list(z.get("udoftt/golden-case3/status", timeout=1.0)):
+            assert time.monotonic() < end, "replay never answered status"
+            time.sleep(0.1)
+        col = Collector(z, "udoftt/golden-case3/state")
+        first = col.wait_for(lambda m: True, timeout=20)
+        assert first["sim_id"] == "golden-case3" and first["replay"] is True
+
+        def get(suffix, payload):
+            return [msgpack.unpackb(r.ok.payload.to_bytes())
+                    for r in z.get(f"udoftt/golden-case3/{suffix}", payload=msgpack.packb(payload), timeout=5)
+                    if r.ok is not None]
+        ack = get("cmd", {"v": 1, "kind": "bank", "op": "set", "value_deg": 1.0})[0]
+        assert ack["accepted"] is False and "replay does not take commands" in ack["reason"]
+        r = get("control", {"v": 1, "op": "seek", "value": 300.0})[0]
+        assert r["ok"] and r["t_s"] == pytest.approx(300.0)
+        col.wait_for(lambda m: m["t_s"] >= 301.0)
+        r = get("control", {"v": 1, "op": "pause"})[0]
+        assert r["ok"] and r["run_state"] == "paused"
+        z.close()
+    finally:
+        proc.terminate()
+        proc.wait(10)

@@ -18,6 +18,8 @@ def add_parser(sub) -> None:
     p.add_argument("--publish", action="store_true", help="re-publish the recording on Zenoh")
     p.add_argument("--speed", default="1", metavar="X", help="with --publish: speed factor")
     p.add_argument("--to-rrd", metavar="FILE", help="write the panel's views to an .rrd file")
+    p.add_argument("--listen", action="append", metavar="EP", help="with --publish: Zenoh endpoint")
+    p.add_argument("--id", metavar="NAME", help="with --publish: sim id (default: the recorded one)")
     p.set_defaults(func=run)
 
 

@@ -245,6 +245,7 @@ class Server:
                 else:
                     if self._drain_commands():
                         self._publish_frame(force=True)     # paused: show what was applied
+                        self._publish_core_events()         # and who applied it
                     time.sleep(0.005)
                     now = time.monotonic()
                     if now - last_idle_pub >= 1.0:
@@ -477,6 +478,8 @@ class Server:
             self._after_reset("restored", {"snapshot_id": ctl.snapshot_id})
         elif ctl.op == "stop":
             self._stop.set()
+        elif ctl.op == "seek":
+            return {**ok, "ok": False, "reason": "seek: only a replay (udoftt replay --publish) seeks"}
         ok.update(frame=sim.frame, epoch=sim.epoch, t_s=sim.t_s, run_state=self.run_state)
         self._publish_status()
         return ok

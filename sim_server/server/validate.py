@@ -188,6 +188,11 @@ def parse_control(buf) -> Control:
         if not 0.1 <= x <= 100.0:
             raise Rejected(f"speed.value: {x:g} is outside 0.1..100 (or \"max\")")
         return Control("speed", speed=x, origin=origin)
+    if op == "seek":
+        x = _number(d, "value", "seek")
+        if not 0.0 <= x <= 1e9:
+            raise Rejected(f"seek.value: {x:g} is outside 0..1e9 s")
+        return Control("seek", speed=x, origin=origin)
     if op == "restore":
         return Control("restore", snapshot_id=_string(d, "snapshot_id", "restore", _SNAP_RE),
                        origin=origin)

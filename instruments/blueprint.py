@@ -1,0 +1,119 @@
+"""Entity paths of every view and the blueprint that lays the views out.
+
+One place names what is logged where, so the logging code, the blueprint and the tests agree.
+"""
+from __future__ import annotations
+
+import rerun.blueprint as rrb
+
+TIMELINE = "sim_time"
+APP_ID = "udoftt_panel"
+
+# h-V display (Spatial2D: x = V/1000 ft/s, y = -h/HV_FT_PER_UNIT, since 2-D views point y down)
+HV = "hv"
+HV_CORRIDOR = "hv/corridor"          # + "/<line name>", static
+HV_AXES = "hv/axes"                  # static
+HV_FLOWN = "hv/flown"                # one segment per display tick; shown from the start on
+HV_CURRENT = "hv/current"
+HV_PREDICTED = "hv/predicted"
+HV_FT_S_PER_UNIT = 1000.0
+HV_FT_PER_UNIT = 12_500.0
+
+# range display (map view, lat/lon)
+MAP = "map"
+MAP_GRATICULE = "map/graticule"      # static
+MAP_START = "map/start"              # static
+MAP_TRACK = "map/track"              # one segment per display tick; shown from the start on
+MAP_CURRENT = "map/current"
+MAP_PREDICTED_TRACK = "map/predicted_track"
+MAP_LANDING = "map/landing"
+MAP_FOOTPRINT = "map/footprint"
+MAP_FOOTPRINT_POINTS = "map/footprint_points"
+MAP_MAX_CROSS_RANGE = "map/max_cross_range"
+
+# attitude: 3-D vehicle in the local NED frame, and the 2-D ADI
+ATT = "attitude"
+ATT_HORIZON = "attitude/horizon"     # static
+ATT_NORTH = "attitude/north"         # static
+ATT_VEHICLE = "attitude/vehicle"     # Transform3D per display tick
+ATT_MESH = "attitude/vehicle/mesh"   # static
+ATT_VELOCITY = "attitude/velocity"
+ADI = "adi"
+ADI_FRAME = "adi/frame"              # static (+ /ticks, /aircraft, /tape)
+ADI_HORIZON = "adi/horizon"
+ADI_LADDER = "adi/ladder"
+ADI_LADDER_LABELS = "adi/ladder_labels"
+ADI_BANK_POINTER = "adi/bank_pointer"
+ADI_TAPE = "adi/tape"
+ADI_TAPE_LABELS = "adi/tape_labels"
+ADI_READOUT = "adi/readout"
+
+# time series: entity -> (view title, [(series name, state field or computed key, colour)])
+SERIES = {
+    "series/altitude": ("Altitude, ft", [("h ft", "alt_ft", (0, 128, 255))]),
+    "series/velocity": ("Velocity, ft/s", [("V rel", "v_rel_ft_s", (255, 120, 0)),
+                                           ("V inertial", "v_inertial_ft_s", (150, 150, 150))]),
+    "series/gamma": ("Flight path, deg", [("gamma", "gamma_deg", (0, 180, 120))]),
+    "series/qbar": ("Dynamic q, psf", [("q", "qbar_psf", (200, 60, 200))]),
+    "series/heating": ("Heating, BTU/ft2s", [("Q", "heat_btu_ft2_s", (230, 50, 50))]),
+    "series/load_factor": ("Load factor, g", [("n", "load_factor_g", (120, 120, 255))]),
+    "series/mach": ("Mach", [("M", "mach", (200, 200, 0))]),
+    "series/range": ("Range, n.mi.", [("flown", "range_nmi", (0, 200, 255)),
+                                      ("to go", "range_to_go_nmi", (255, 200, 0))]),
+}
+ANGLES = {
+    "angles/alpha": [("alpha", "alpha_deg", (255, 80, 80)), ("alpha cmd", "alpha_cmd_deg", (120, 40, 40))],
+    "angles/beta": [("beta", "beta_deg", (80, 220, 80)), ("beta cmd", "beta_cmd_deg", (40, 110, 40))],
+    "angles/bank": [("bank", "bank_deg", (80, 160, 255)), ("bank cmd", "bank_cmd_deg", (40, 80, 140))],
+}
+EVENTS = "events"
+READOUT = "readout"
+
+# view titles (the browser test finds them in the screenshot)
+TITLE_HV = "h-V corridor"
+TITLE_MAP = "Footprint map"
+TITLE_ATT = "Attitude 3-D"
+TITLE_ADI = "ADI indicator"
+TITLE_ANGLES = "Angles vs commands"
+TITLE_EVENTS = "Events"
+TITLE_READOUT = "Readout"
+
+
+def _always_from_start():
+    """Visible time range: everything from the start up to the time cursor (a trail)."""
+    return rrb.VisibleTimeRanges(timeline=TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
+                                 end=rrb.TimeRangeBoundary.cursor_relative())
+
+
+def _whole_run():
+    """Time axis of the series: the whole run, not a window that follows the newest data."""
+    inf = rrb.TimeRangeBoundary.infinite()
+    return rrb.TimeAxis(view_range=rrb.TimeRange(start=inf, end=inf))
+
+
+def blueprint() -> rrb.Blueprint:
+    hv = rrb.Spatial2DView(origin=HV, name=TITLE_HV,
+                           visual_bounds=rrb.VisualBounds2D(x_range=[-3.0, 28.5],
+                                                            y_range=[-37.0, 2.5]),
+                           overrides={"/" + HV_FLOWN: _always_from_start()})
+    mp = rrb.MapView(origin=MAP, name=TITLE_MAP, zoom=2.0,
+                     overrides={"/" + MAP_TRACK: _always_from_start()})
+    att = rrb.Spatial3DView(origin=ATT, name=TITLE_ATT)
+    adi = rrb.Spatial2DView(origin=ADI, name=TITLE_ADI,
+                            visual_bounds=rrb.VisualBounds2D(x_range=[-125.0, 125.0],
+                                                             y_range=[-150.0, 150.0]))
+    angles = rrb.TimeSeriesView(origin="angles", name=TITLE_ANGLES, axis_x=_whole_run())
+    events = rrb.TextLogView(origin=EVENTS, name=TITLE_EVENTS)
+    readout = rrb.TextDocumentView(origin=READOUT, name=TITLE_READOUT)
+    series = [rrb.TimeSeriesView(origin=e, name=title, axis_x=_whole_run())
+              for e, (title, _s) in SERIES.items()]
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(hv, mp, row_shares=[1.0, 1.0]),
+            rrb.Vertical(rrb.Horizontal(att, adi), angles,
+                         rrb.Horizontal(readout, events, column_shares=[1.0, 1.6]),
+                         row_shares=[1.3, 1.0, 0.9]),
+            rrb.Grid(*series, grid_columns=2),
+            column_shares=[1.25, 1.1, 1.0]),
+        rrb.TimePanel(timeline=TIMELINE, state="collapsed"),
+        collapse_panels=True)

@@ -1,0 +1,179 @@
+"""Where the panel's data comes from: a recorded session file, or a live server over Zenoh.
+
+Live: state frames arrive at up to the server's frame rate (100 Hz) and go into a zenoh
+`RingChannel` that the panel drains once per render tick (a slow panel then drops old frames
+instead of stalling Zenoh's receive thread, libraries.md 1); events, where every message counts,
+arrive through a callback that only enqueues.
+"""
+from __future__ import annotations
+
+import collections
+import os
+import threading
+import time
+
+import msgpack
+
+from sim_server import schema
+from sim_server.cli.errors import UserError
+
+STATE_RING = 512          # frames kept between two render ticks (5 s at 100 Hz)
+
+
+def scenario_from_session_header(header: dict, origin: str):
+    from sim_server.scenario.loader import ScenarioError, load_scenario, scenario_from_dict
+
+    doc = header.get("scenario_doc")
+    try:
+        if doc:
+            return scenario_from_dict(doc, origin, source_text=header.get("scenario_text", ""))
+        name = header.get("scenario_path") or header.get("scenario_name")
+        return load_scenario(name)
+    except ScenarioError as e:
+        raise UserError(f"{origin}: cannot rebuild the scenario: {e}") from None
+
+
+class SessionSource:
+    """All records of a session file: the scenario, the state frames and the events."""
+
+    def __init__(self, path: str):
+        from sim_server.session.format import SessionError
+        from sim_server.session.reader import read_session
+
+        try:
+            self.session = read_session(path)
+        except SessionError as e:
+            raise UserError(str(e)) from None
+        self.path = path
+        self.scenario = scenario_from_session_header(self.session.header, path)
+        self.records = [r for r in self.session.records if r.get("type") in ("state", "event")]
+        self.torn_bytes = self.session.torn_bytes
+
+    @property
+    def states(self) -> list[dict]:
+        return [r for r in self.records if r["type"] == "state"]
+
+    @property
+    def events(self) -> list[dict]:
+        return [r for r in self.records if r["type"] == "event"]
+
+
+def _decode(sample) -> dict | None:
+    try:
+        m = msgpack.unpackb(sample.payload.to_bytes(), raw=False, strict_map_key=False)
+    except Exception:
+        return None
+    return m if isinstance(m, dict) else None
+
+
+def find_server(z, sim_id: str | None, timeout: float = 3.0) -> dict:
+    """The status of the server to watch: the named one, or the only one found."""
+    key = schema.key(sim_id or "*", "status")
+    found = {}
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not found:
+        for r in z.get(key, timeout=min(2.0, timeout)):
+            if r.ok is not None:
+                st = _decode(r.ok)
+                if st and st.get("sim_id"):
+                    found[st["sim_id"]] = st
+        if not found:
+            time.sleep(0.2)
+    if not found:
+        where = f"sim id {sim_id!r}" if sim_id else "any server"
+        raise UserError(f"no udoftt server answered for {where} (is `udoftt serve` running, and "
+                        f"is --connect right?)", 3)
+    if len(found) > 1:
+        raise UserError("several servers answer: " + ", ".join(sorted(found)) +
+                        "; choose one with --id", 2)
+    return next(iter(found.values()))
+
+
+def scenario_for_status(status: dict, scenario_arg: str | None = None):
+    """The scenario a live server flies: from --scenario, else from its session file's header
+    (exact, with any --set the server was given), else the shipped scenario of that name with the
+    server's model options."""
+    from dataclasses import replace
+
+    from sim_server.scenario.loader import ScenarioError, load_scenario
+    from sim_server.scenario.model import ModelOptions, WindModel
+
+    if scenario_arg:
+        try:
+            return load_scenario(scenario_arg)
+        except ScenarioError as e:
+            raise UserError(str(e)) from None
+    path = status.get("session_file") or ""
+    if path and os.path.exists(path):
+        try:
+            from sim_server.session.reader import read_session
+            return scenario_from_session_header(read_session(path).header, path)
+        except Exception:
+            pass
+    try:
+        sc = load_scenario(status.get("scenario", ""))
+    except ScenarioError as e:
+        raise UserError(f"server scenario {status.get('scenario')!r}: {e}; give --scenario") from None
+    mo = status.get("model_options")
+    if isinstance(mo, dict):
+        try:
+            mo = dict(mo)
+            wind = mo.pop("wind", None)
+            if isinstance(mo.get("simplifications"), list):
+                mo["simplifications"] = tuple(mo["simplifications"])
+            model = ModelOptions(**mo, wind=WindModel(**wind) if isinstance(wind, dict) else WindModel())
+            sc = replace(sc, model=model)
+        except TypeError:
+            pass
+    return sc
+
+
+class ZenohSource:
+    """Live state and events of one server."""
+
+    def __init__(self, connect: str | None, sim_id: str | None, scenario_arg: str | None = None,
+                 ring: int = STATE_RING):
+        import zenoh
+
+        from sim_server.bus import BusError, client_session
+        try:
+            self.z = client_session(connect)
+        except BusError as e:
+            raise UserError(f"--connect: {e}", 3) from None
+        self.status = find_server(self.z, sim_id)
+        self.sim_id = self.status["sim_id"]
+        self.scenario = scenario_for_status(self.status, scenario_arg)
+        self._events: collections.deque = collections.deque(maxlen=10_000)
+        self._lock = threading.Lock()
+        self.state_sub = self.z.declare_subscriber(schema.key(self.sim_id, "state"),
+                                                   zenoh.handlers.RingChannel(ring))
+        self.event_sub = self.z.declare_subscriber(schema.key(self.sim_id, "events"),
+                                                   self._on_event)
+        self.token = self.z.liveliness().declare_token(
+            schema.key(self.sim_id, f"alive/client/panel-{os.getpid()}"))
+
+    def _on_event(self, sample) -> None:
+        m = _decode(sample)
+        if m is not None:
+            self._events.append(m)
+
+    def drain(self):
+        """(states, events) that arrived since the last call, oldest first."""
+        states = []
+        while True:
+            s = self.state_sub.try_recv()
+            if s is None:
+                break
+            m = _decode(s)
+            if m is not None:
+                states.append(m)
+        events = []
+        while self._events:
+            events.append(self._events.popleft())
+        return states, events
+
+    def close(self) -> None:
+        try:
+            self.z.close()
+        except Exception:
+            pass

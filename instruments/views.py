@@ -1,0 +1,271 @@
+"""rerun logging of every view: static layers, per-tick displays, batched series, predictions.
+
+The caller (instruments.panel) owns the recording and sets the `sim_time` timeline; these
+functions only log. Entity paths come from instruments.blueprint.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import rerun as rr
+
+from instruments import attitude, geo
+from instruments import blueprint as bp
+
+C_FLOWN = (220, 0, 140)         # visible on the light and the dark theme
+C_CURRENT = (255, 60, 60)
+C_PRED = (255, 150, 0)
+CORRIDOR_STYLE = {      # name -> (colour, width)
+    "glide_clmax": ((80, 160, 255), 1.6),
+    "glide_alpha": ((0, 220, 255), 1.6),
+    "glide_clmax_rot": ((80, 160, 255), 0.8),
+    "glide_alpha_rot": ((0, 220, 255), 0.8),
+    "heating": ((255, 80, 40), 1.6),
+    "qbar": ((220, 60, 220), 1.6),
+    "load_factor": ((160, 110, 255), 0.8),
+    "circular": ((150, 150, 150), 1.2),
+    "recovery": ((90, 220, 90), 1.6),
+}
+HV_TOP_FT = 450_000.0
+
+
+def hv_xy(v_ft_s, h_ft):
+    return np.column_stack([np.asarray(v_ft_s, float) / bp.HV_FT_S_PER_UNIT,
+                            -np.asarray(h_ft, float) / bp.HV_FT_PER_UNIT])
+
+
+def _runs(xy):
+    """Split a polyline at NaNs into pieces of >= 2 points."""
+    ok = ~np.isnan(xy).any(axis=1)
+    pieces, cur = [], []
+    for p, good in zip(xy, ok):
+        if good:
+            cur.append(p)
+        elif cur:
+            pieces.append(np.array(cur))
+            cur = []
+    if cur:
+        pieces.append(np.array(cur))
+    return [p for p in pieces if len(p) >= 2]
+
+
+# ----- static layers ------------------------------------------------------------------------
+def log_static(corridor, lat0_deg: float, lon0_deg: float) -> None:
+    # h-V: corridor lines (clipped to the plot), axes with ticks
+    legend = []
+    for name, (v, h) in corridor.lines.items():
+        h = np.where(h <= HV_TOP_FT, h, np.nan)
+        pieces = _runs(hv_xy(v, h))
+        if not pieces:
+            continue
+        col, width = CORRIDOR_STYLE.get(name, ((200, 200, 200), 1.0))
+        rr.log(f"{bp.HV_CORRIDOR}/{name}",
+               rr.LineStrips2D(pieces, colors=[col], radii=rr.Radius.ui_points(width)), static=True)
+        legend.append((corridor.labels[name], col, width))
+    # legend in the empty top-left corner of the diagram (low speed, high altitude)
+    x0, y0, dy = 1.0, -(HV_TOP_FT - 12_000.0) / bp.HV_FT_PER_UNIT, 1.55
+    legend += [("flown", C_FLOWN, 1.5), ("predicted", C_PRED, 1.5)]
+    for i, (text, col, width) in enumerate(legend):
+        y = y0 + i * dy
+        rr.log(f"{bp.HV_AXES}/legend/{i}", rr.LineStrips2D([[[x0, y], [x0 + 1.6, y]]], colors=[col],
+                                                         radii=rr.Radius.ui_points(width)),
+               static=True)
+        xt = x0 + 2.0 + 0.21 * len(text)          # labels are drawn centred on their point
+        rr.log(f"{bp.HV_AXES}/legend/{i}/text", rr.Points2D([[xt, y]], labels=[text],
+                                                            radii=0.01, colors=[col],
+                                                            show_labels=True), static=True)
+    x_max, y_min = 28.0, -HV_TOP_FT / bp.HV_FT_PER_UNIT
+    axes = [np.array([[0.0, 0.0], [x_max, 0.0]]), np.array([[0.0, 0.0], [0.0, y_min]])]
+    ticks, tick_pts, tick_txt = [], [], []
+    for v in range(0, 28_001, 2_000):
+        x = v / bp.HV_FT_S_PER_UNIT
+        ticks.append(np.array([[x, 0.0], [x, 0.5]]))
+        if v % 4_000 == 0:
+            tick_pts.append([x, 1.4])
+            tick_txt.append(f"{v // 1000}k")
+    for h in range(0, int(HV_TOP_FT) + 1, 50_000):
+        y = -h / bp.HV_FT_PER_UNIT
+        ticks.append(np.array([[0.0, y], [-0.4, y]]))
+        tick_pts.append([-1.6, y])
+        tick_txt.append(f"{h // 1000}k")
+    tick_pts += [[x_max - 1.5, 2.4], [1.5, y_min - 0.6]]
+    tick_txt += ["V rel, ft/s", "h, ft"]
+    rr.log(f"{bp.HV_AXES}/lines", rr.LineStrips2D(axes + ticks, colors=[(170, 170, 170)],
+                                                   radii=rr.Radius.ui_points(0.8)), static=True)
+    rr.log(f"{bp.HV_AXES}/labels", rr.Points2D(tick_pts, labels=tick_txt, radii=0.01,
+                                               colors=[(170, 170, 170)]), static=True)
+    # map: graticule (offline there are no tiles) and the start point
+    rr.log(bp.MAP_GRATICULE, rr.GeoLineStrings(lat_lon=geo.graticule(),
+                                                radii=rr.Radius.ui_points(0.6),
+                                                colors=[(110, 110, 110)]), static=True)
+    rr.log(bp.MAP_START, rr.GeoPoints(lat_lon=[[lat0_deg, lon0_deg]],
+                                      radii=rr.Radius.ui_points(5.0), colors=[(0, 200, 0)]),
+           static=True)
+    # attitude: NED world, horizon grid, north/east arrows, the glider mesh
+    rr.log(bp.ATT, rr.ViewCoordinates.RIGHT_HAND_Z_DOWN, static=True)
+    rr.log(bp.ATT_HORIZON, rr.LineStrips3D(attitude.horizon_grid(), colors=[(90, 120, 90)],
+                                           radii=0.02), static=True)
+    rr.log(bp.ATT_NORTH, rr.Arrows3D(vectors=[[6.0, 0, 0], [0, 6.0, 0]], colors=[(255, 255, 0),
+                                     (0, 200, 255)], labels=["N", "E"], radii=0.05), static=True)
+    v, tri, col = attitude.glider_mesh()
+    rr.log(bp.ATT_MESH, rr.Mesh3D(vertex_positions=v, triangle_indices=tri, vertex_colors=col),
+           static=True)
+    # ADI frame
+    ring, ticks, aircraft, tape = attitude.adi_frame()
+    rr.log(f"{bp.ADI_FRAME}/ring", rr.LineStrips2D([ring], colors=[(200, 200, 200)],
+                                                   radii=rr.Radius.ui_points(1.5)), static=True)
+    rr.log(f"{bp.ADI_FRAME}/ticks", rr.LineStrips2D(ticks, colors=[(230, 230, 230)],
+                                                    radii=rr.Radius.ui_points(1.5)), static=True)
+    rr.log(f"{bp.ADI_FRAME}/aircraft", rr.LineStrips2D(aircraft, colors=[(255, 200, 0)],
+                                                       radii=rr.Radius.ui_points(2.5)), static=True)
+    rr.log(f"{bp.ADI_FRAME}/tape", rr.LineStrips2D(tape, colors=[(200, 200, 200)],
+                                                   radii=rr.Radius.ui_points(1.0)), static=True)
+    log_display_styles()
+    # series styles
+    for ent, (_title, items) in bp.SERIES.items():
+        rr.log(ent, rr.SeriesLines(names=[n for n, _k, _c in items],
+                                   colors=[c for _n, _k, c in items]), static=True)
+    for ent, items in bp.ANGLES.items():
+        rr.log(ent, rr.SeriesLines(names=[n for n, _k, _c in items],
+                                   colors=[c for _n, _k, c in items]), static=True)
+
+
+# ----- batched time series -------------------------------------------------------------------
+def log_series(times_s, columns: dict) -> None:
+    """One send_columns per entity for a batch of states: columns maps state field -> array."""
+    idx = [rr.TimeColumn(bp.TIMELINE, duration=np.asarray(times_s, float))]
+    for ent, (_title, items) in list(bp.SERIES.items()) + [(e, ("", i)) for e, i in bp.ANGLES.items()]:
+        data = np.column_stack([np.asarray(columns[k], float) for _n, k, _c in items])
+        rr.send_columns(ent, indexes=idx, columns=rr.Scalars.columns(scalars=data))
+
+
+# ----- per display tick ----------------------------------------------------------------------
+def log_display_styles() -> None:
+    """Colours and sizes of the per-tick entities, logged once as static components, so each
+    tick logs positions only (rerun combines the static and the timed components)."""
+    ui = rr.Radius.ui_points
+    rr.log(bp.HV_CURRENT, rr.Points2D.from_fields(colors=[C_CURRENT], radii=ui(6.0)), static=True)
+    rr.log(bp.HV_FLOWN, rr.LineStrips2D.from_fields(colors=[C_FLOWN], radii=ui(1.5)), static=True)
+    rr.log(bp.MAP_CURRENT, rr.GeoPoints.from_fields(colors=[C_CURRENT], radii=ui(7.0)), static=True)
+    rr.log(bp.MAP_TRACK, rr.GeoLineStrings.from_fields(colors=[C_FLOWN], radii=ui(2.0)), static=True)
+    rr.log(bp.ATT_VELOCITY, rr.Arrows3D.from_fields(colors=[(255, 120, 0)], labels=["V rel"],
+                                                    radii=0.05), static=True)
+    white = [(230, 230, 230)]
+    rr.log(bp.ADI_HORIZON, rr.LineStrips2D.from_fields(colors=[(80, 170, 255)], radii=ui(2.5)),
+           static=True)
+    rr.log(bp.ADI_LADDER, rr.LineStrips2D.from_fields(colors=white, radii=ui(1.0)), static=True)
+    rr.log(bp.ADI_BANK_POINTER, rr.LineStrips2D.from_fields(colors=[(255, 200, 0)], radii=ui(2.0)),
+           static=True)
+    rr.log(bp.ADI_TAPE, rr.LineStrips2D.from_fields(colors=white, radii=ui(1.0)), static=True)
+    for ent in (bp.ADI_LADDER_LABELS, bp.ADI_TAPE_LABELS, bp.ADI_READOUT):
+        rr.log(ent, rr.Points2D.from_fields(colors=white, radii=0.01), static=True)
+
+
+_READOUT_XY = np.array([[-110.0, 125.0], [30.0, 125.0], [-110.0, 142.0], [30.0, 142.0]])
+
+
+def _no_nan(seg):
+    return seg[~np.isnan(seg).any(axis=(1, 2))]
+
+
+def log_display(s: dict, prev: dict | None, readout: str) -> None:
+    """The heavy views for one state frame: h-V point and trail, map point and track, 3-D
+    vehicle, ADI, readout."""
+    p = hv_xy([s["v_rel_ft_s"]], [s["alt_ft"]])
+    rr.log(bp.HV_CURRENT, rr.Points2D.from_fields(positions=p))
+    lat, lon = s["lat_deg"], s["lon_deg"]
+    rr.log(bp.MAP_CURRENT, rr.GeoPoints.from_fields(positions=np.array([[lat, lon]])))
+    if prev is not None:
+        q = hv_xy([prev["v_rel_ft_s"]], [prev["alt_ft"]])
+        rr.log(bp.HV_FLOWN, rr.LineStrips2D.from_fields(strips=np.vstack([q, p])[None]))
+        plat, plon = prev["lat_deg"], prev["lon_deg"]
+        if abs(lon - plon) < 180.0:
+            rr.log(bp.MAP_TRACK, rr.GeoLineStrings.from_fields(
+                line_strings=np.array([[[plat, plon], [lat, lon]]])))
+    q_xyzw = attitude.ned_from_body_xyzw(s["quat_body_from_ned"])
+    rr.log(bp.ATT_VEHICLE, rr.Transform3D(rotation=rr.Quaternion(xyzw=q_xyzw)))
+    vn, ve, vd = s["v_north_ft_s"], s["v_east_ft_s"], s["v_down_ft_s"]
+    vm = math.sqrt(vn * vn + ve * ve + vd * vd) or 1.0
+    rr.log(bp.ATT_VELOCITY, rr.Arrows3D.from_fields(
+        vectors=np.array([[6.0 * vn / vm, 6.0 * ve / vm, 6.0 * vd / vm]])))
+    d = attitude.adi_dynamic(s["pitch_deg"], s["roll_deg"], s["heading_deg"])
+    rr.log(bp.ADI_HORIZON, rr.LineStrips2D.from_fields(strips=_no_nan(d["horizon"])))
+    rr.log(bp.ADI_LADDER, rr.LineStrips2D.from_fields(strips=_no_nan(d["ladder"])))
+    pts, txt = d["ladder_labels"]
+    rr.log(bp.ADI_LADDER_LABELS, rr.Points2D.from_fields(positions=pts, labels=txt))
+    rr.log(bp.ADI_BANK_POINTER, rr.LineStrips2D.from_fields(strips=d["bank_pointer"][None]))
+    rr.log(bp.ADI_TAPE, rr.LineStrips2D.from_fields(strips=d["tape_ticks"]))
+    pts, txt = d["tape_labels"]
+    rr.log(bp.ADI_TAPE_LABELS, rr.Points2D.from_fields(positions=pts, labels=txt))
+    rr.log(bp.ADI_READOUT, rr.Points2D.from_fields(
+        positions=_READOUT_XY,
+        labels=[f"pitch {s['pitch_deg']:+.1f}", f"bank {s['roll_deg']:+.1f}",
+                f"alpha {s['alpha_deg']:.1f}", f"hdg {s['heading_deg'] % 360.0:05.1f}"]))
+    rr.log(bp.READOUT, rr.TextDocument(readout, media_type=rr.MediaType.MARKDOWN))
+
+
+# ----- predictions ---------------------------------------------------------------------------
+def log_prediction(fp) -> None:
+    """The predicted path (h-V and map), the landing point, the footprint and its
+    maximum-cross-range points."""
+    nom = fp.nominal
+    if nom is not None:
+        _t, h, v, lat, lon = nom.track(0)
+        rr.log(bp.HV_PREDICTED, rr.LineStrips2D([hv_xy(v, h)], colors=[C_PRED],
+                                                radii=rr.Radius.ui_points(1.5)))
+        ll = np.column_stack([np.degrees(lat), np.degrees(lon)])
+        rr.log(bp.MAP_PREDICTED_TRACK, rr.GeoLineStrings(lat_lon=_split_dateline(ll),
+                                                         colors=[C_PRED],
+                                                         radii=rr.Radius.ui_points(1.5)))
+        rr.log(bp.MAP_LANDING, rr.GeoPoints(lat_lon=[[ll[-1, 0], ll[-1, 1]]], colors=[C_PRED],
+                                            radii=rr.Radius.ui_points(8.0)))
+    hull = np.column_stack([fp.hull_lat_deg, fp.hull_lon_deg])
+    rr.log(bp.MAP_FOOTPRINT, rr.GeoLineStrings(lat_lon=_split_dateline(hull),
+                                               colors=[(0, 230, 120)],
+                                               radii=rr.Radius.ui_points(2.0)))
+    ends = np.column_stack([fp.end_lat_deg, fp.end_lon_deg])
+    ok = ~np.isnan(ends).any(axis=1)
+    cols = np.where(fp.admissible[ok, None], np.array([[0, 230, 120]]), np.array([[130, 130, 130]]))
+    rr.log(bp.MAP_FOOTPRINT_POINTS, rr.GeoPoints(lat_lon=ends[ok], colors=cols.astype(np.uint8),
+                                                 radii=rr.Radius.ui_points(3.0)))
+    mx = ends[[fp.max_left, fp.max_right]]
+    rr.log(bp.MAP_MAX_CROSS_RANGE, rr.GeoPoints(lat_lon=mx, colors=[(255, 0, 255)],
+                                                radii=rr.Radius.ui_points(6.0)))
+
+
+def _split_dateline(ll):
+    """Pieces of a lat/lon polyline that do not jump across the 180 deg meridian."""
+    ll = np.asarray(ll, float)
+    ll = ll[~np.isnan(ll).any(axis=1)]
+    if len(ll) < 2:
+        return [ll] if len(ll) else []
+    cut = np.where(np.abs(np.diff(ll[:, 1])) > 180.0)[0]
+    return [p for p in np.split(ll, cut + 1) if len(p) >= 2]
+
+
+# ----- events --------------------------------------------------------------------------------
+_WARN = {"limit_heating", "limit_qbar", "limit_load_factor", "clock_slip", "mach_floor", "abort"}
+
+
+def event_text(e: dict) -> str:
+    kind = e.get("kind", "?")
+    data = e.get("data") or {}
+    t = e.get("t_s", 0.0)
+    bits = []
+    if kind in ("first_altitude_minimum", "first_altitude_maximum"):
+        bits.append(f"h {data.get('alt_ft', float('nan')):,.0f} ft, V {data.get('v_rel_ft_s', float('nan')):,.0f} ft/s")
+    elif kind == "command_applied":
+        bits.append(f"{data.get('kind')} {data.get('op')} {data.get('value_deg', 0.0):g} deg "
+                    f"({data.get('origin') or 'scenario'})")
+    elif kind.startswith("limit_"):
+        bits.append("above" if data.get("above") else "back below")
+    elif kind == "end":
+        bits.append(str(data.get("reason", "")))
+    return f"t {t:8.1f} s  {kind}" + (f": {'; '.join(bits)}" if bits else "")
+
+
+def log_event(e: dict) -> None:
+    kind = e.get("kind", "")
+    level = rr.TextLogLevel.WARN if kind in _WARN else rr.TextLogLevel.INFO
+    rr.log(bp.EVENTS, rr.TextLog(event_text(e), level=level))

@@ -1,0 +1,164 @@
+"""The console's main loop: one thread, a fixed tick, every input polled at the tick.
+
+Each tick: take the newest state; report the server gone / back (its liveliness token
+`alive/server`) and what the server's events say (who applied what, pause, reset, the
+end); poll the keyboard (pygame window or terminal), the joystick and the script; redraw the
+status line. Killing the console leaves the server flying: it holds nothing the server needs.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from operator_console.pilot import Increments, Pilot
+from operator_console.status_line import StatusDisplay, format_status
+
+TICK_S = 0.02
+EVENTS_SHOWN = ("first_altitude_minimum", "first_altitude_maximum", "command_applied",
+                "paused", "resumed", "reset", "restored", "speed", "end", "limit_heating",
+                "limit_qbar", "limit_load_factor", "clock_slip")
+
+
+@dataclass
+class Options:
+    script: object = None           # sim_server.script.Script
+    resume: bool = False
+    keyboard: str | None = None     # None | "window" | "terminal"
+    mapping: object = None          # operator_console.mapping.Mapping
+    increments: Increments = Increments()
+    exit_at_end: bool | None = None  # default: scripted-only consoles exit at the end
+
+
+def describe_event(e: dict) -> str | None:
+    kind = e.get("kind")
+    if kind not in EVENTS_SHOWN:
+        return None
+    d = e.get("data") if isinstance(e.get("data"), dict) else {}
+    at = f"t {float(e.get('t_s', 0.0)):.2f} s, frame {e.get('frame')}"
+    if kind == "command_applied":
+        what = d.get("kind", "?")
+        if what in ("alpha", "beta", "bank"):
+            what += f" {d.get('op')} {float(d.get('value_deg', 0.0)):g} deg"
+        elif what == "mode":
+            what += f" {d.get('mode')}"
+        return f"applied ({at}): {what} by {d.get('origin') or '?'} [{d.get('id', '')}]"
+    if kind in ("first_altitude_minimum", "first_altitude_maximum"):
+        return f"{kind.replace('_', ' ')} ({at}): h {float(d.get('alt_ft', 0.0)):,.0f} ft"
+    if kind == "end":
+        return f"end of scenario ({at}): {d.get('reason', '?')}"
+    if kind.startswith("limit_"):
+        side = "above" if d.get("above") else "below"
+        return f"{kind} ({at}): {side} {d.get('limit')} ({float(d.get('value', 0.0)):.1f})"
+    who = d.get("origin")
+    extra = f" value {d.get('value')}" if kind == "speed" else ""
+    return f"{kind}{extra} ({at})" + (f" by {who}" if who else "")
+
+
+class Console:
+    """One console on one server link. `tick()` does one round; `run()` loops."""
+
+    def __init__(self, link, opts: Options, display: StatusDisplay | None = None,
+                 terminal=None, pygame=None):
+        from operator_console.scripted import ScriptPlayer
+
+        self.link = link
+        self.opts = opts
+        self.display = display or StatusDisplay()
+        self.pilot = Pilot(link, self.display, link.origin, opts.increments)
+        self.player = (ScriptPlayer(opts.script, link, self.display, link.origin, opts.resume)
+                       if opts.script is not None else None)
+        self.terminal = terminal
+        self.pg = pygame
+        self.window = None
+        self.joystick = None
+        self.key_names = {}
+        if opts.keyboard == "window":
+            from operator_console.keyboard import PygameKeyboard
+            self.window = PygameKeyboard(pygame)
+            self.key_names = self.window.key_names
+        elif opts.keyboard == "terminal":
+            self.key_names = terminal.key_names
+        if opts.mapping is not None:
+            from operator_console.joystick import JoystickInput
+            self.joystick = JoystickInput(pygame, opts.mapping, self.pilot, self.display)
+        self.ended = False
+        self.gone_since = None
+        interactive = opts.keyboard is not None or opts.mapping is not None
+        self.exit_at_end = opts.exit_at_end if opts.exit_at_end is not None else (
+            self.player is not None and not interactive)
+
+    # ----- one round ---------------------------------------------------------------------
+    def tick(self) -> bool:
+        """Returns False when the console should stop."""
+        link = self.link
+        st = link.poll_state()
+        if st is not None:
+            self.ended = st.get("run_state") == "ended"
+        while link.events:
+            e = link.events.popleft()
+            if e.get("kind") == "end":
+                self.ended = True
+            text = describe_event(e)
+            if text:
+                self.display.message(text)
+        while link.presence:
+            alive = link.presence.popleft()
+            if alive and self.gone_since is not None:
+                s = link.status() or {}
+                self.display.message(f"server back: udoftt/{link.sim_id} (t {float(s.get('t_s', 0.0)):.2f} s, "
+                                     f"frame {s.get('frame')}, epoch {s.get('epoch')}, "
+                                     f"{s.get('run_state', '?')})")
+                self.gone_since = None
+                if s.get("run_state") != "ended":
+                    self.ended = False
+            elif not alive and self.gone_since is None:
+                self.gone_since = time.monotonic()
+                self.display.message(f"server gone: udoftt/{link.sim_id} (waiting for it to come "
+                                     "back; nothing acked is sent again)")
+        actions = []
+        if self.pg is not None and (self.window is not None or self.joystick is not None):
+            for ev in self.pg.event.get():
+                a = None
+                if self.window is not None:
+                    a = self.window.handle(ev)
+                if a is None and self.joystick is not None:
+                    a = self.joystick.handle(ev)
+                if a is not None:
+                    actions.append(a)
+        if self.terminal is not None:
+            actions += self.terminal.poll()
+        for a in actions:
+            self.pilot.do(a, self.key_names)
+        if self.joystick is not None:
+            self.joystick.tick()
+        if self.player is not None:
+            self.player.tick(link.state)
+        last = self.pilot.last or (self.player.last if self.player else "")
+        line = format_status(link.state, last, connected=self.gone_since is None)
+        self.display.status(line)
+        if self.window is not None:
+            self.window.draw([line[:150], line[150:300], "keys: arrows alpha/bank, [ ] sideslip, "
+                              "space wings level, p pause, +/- speed, r reset, q quit, ? help"])
+        if self.pilot.quit:
+            return False
+        if self.exit_at_end and self.ended:
+            if self.player is not None and not self.player.done:
+                self.display.message("script: the scenario ended before the rest of the script "
+                                     "could be sent")
+            return False
+        return True
+
+    def run(self) -> int:
+        if self.opts.keyboard is not None:
+            self.display.message("keyboard: arrows alpha/bank, [ ] sideslip, space wings level, "
+                                 "p pause, +/- speed, r reset, q quit, ? help")
+        nxt = time.monotonic()
+        while self.tick():
+            nxt += TICK_S
+            delay = nxt - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            else:
+                nxt = time.monotonic()
+        self.display.close()
+        return 0

@@ -1,0 +1,278 @@
+"""The instrument panel end to end: a recorded Case III session becomes a .rrd that the rerun CLI
+verifies, with every view's entities and the expected number of samples; a live panel on a real
+server over Zenoh; the web viewer in headless Chromium shows the views (OCR of the titles).
+
+Real parts only: the `udoftt` CLI in subprocesses, real session files, the real `rerun` CLI and
+RrdReader, a real Zenoh server, Debian's chromium driven by playwright, tesseract.
+"""
+from __future__ import annotations
+
+import collections
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+import urllib.parse
+
+import numpy as np
+import pytest
+
+from instruments import attitude
+from instruments import blueprint as bp
+from instruments.logging_sinks import rerun_cli
+from sim_server.session.reader import read_session
+from tests.conftest import REPO, udoftt
+from tests.server_harness import ServerProcess, free_port
+
+DISPLAY_EVERY, PREDICT_EVERY = 1.0, 100.0
+
+DISPLAY_ENTITIES = [bp.HV_CURRENT, bp.MAP_CURRENT, bp.ATT_VEHICLE, bp.ATT_VELOCITY, bp.ADI_HORIZON,
+                    bp.ADI_LADDER, bp.ADI_LADDER_LABELS, bp.ADI_BANK_POINTER, bp.ADI_TAPE,
+                    bp.ADI_TAPE_LABELS, bp.ADI_READOUT, bp.READOUT]
+TRAIL_ENTITIES = [bp.HV_FLOWN, bp.MAP_TRACK]
+PREDICTION_ENTITIES = [bp.HV_PREDICTED, bp.MAP_PREDICTED_TRACK, bp.MAP_LANDING, bp.MAP_FOOTPRINT,
+                       bp.MAP_FOOTPRINT_POINTS, bp.MAP_MAX_CROSS_RANGE]
+SERIES_ENTITIES = list(bp.SERIES) + list(bp.ANGLES)
+STATIC_ENTITIES = ([f"{bp.HV_CORRIDOR}/{n}" for n in ("glide_clmax", "glide_alpha", "glide_clmax_rot",
+                                                      "glide_alpha_rot", "heating", "qbar",
+                                                      "circular", "recovery")]
+                   + [bp.MAP_GRATICULE, bp.MAP_START, bp.ATT_MESH, bp.ATT_HORIZON,
+                      f"{bp.ADI_FRAME}/ring"])
+
+
+def rows_by_entity(path):
+    from rerun.chunk import RrdReader
+    reader = RrdReader(str(path))
+    timed, static = collections.Counter(), collections.Counter()
+    for chunk in reader.stream():
+        (static if chunk.is_static else timed)[chunk.entity_path.lstrip("/")] += chunk.num_rows
+    return reader, timed, static
+
+
+@pytest.fixture(scope="module")
+def case3_session(tmp_path_factory):
+    out = tmp_path_factory.mktemp("panel") / "case3.msgpack"
+    r = udoftt("run", "case3", "--dt", "0.1", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+@pytest.fixture(scope="module")
+def case3_rrd(case3_session):
+    rrd = case3_session.with_suffix(".rrd")
+    r = udoftt("panel", "--session", str(case3_session), "--save", str(rrd), "--display-every",
+               str(DISPLAY_EVERY), "--predict-every", str(PREDICT_EVERY))
+    assert r.returncode == 0, r.stdout + r.stderr
+    return rrd
+
+
+@pytest.mark.slow
+def test_rrd_passes_the_rerun_cli(case3_rrd):
+    cli = rerun_cli()
+    v = subprocess.run([cli, "rrd", "verify", str(case3_rrd)], capture_output=True, text=True,
+                       timeout=120)
+    assert v.returncode == 0, v.stderr
+    assert "1 file verified" in v.stderr, v.stderr          # "0 files verified" also exits 0
+    st = subprocess.run([cli, "rrd", "stats", str(case3_rrd)], capture_output=True, text=True,
+                        timeout=120)
+    assert st.returncode == 0, st.stderr
+    assert re.search(r"chunk", st.stdout + st.stderr, re.I)
+    pr = subprocess.run([cli, "rrd", "print", str(case3_rrd)], capture_output=True, text=True,
+                        timeout=120)
+    assert pr.returncode == 0, pr.stderr
+    printed = set(re.findall(r" - (/\S+) - ", pr.stdout + pr.stderr))
+    want = DISPLAY_ENTITIES + TRAIL_ENTITIES + PREDICTION_ENTITIES + SERIES_ENTITIES + \
+        STATIC_ENTITIES + [bp.EVENTS]
+    missing = [e for e in want if "/" + e not in printed]
+    assert not missing, missing
+
+
+@pytest.mark.slow
+def test_rrd_has_every_view_with_the_expected_samples(case3_session, case3_rrd):
+    s = read_session(str(case3_session))
+    states = s.of_type("state")
+    events = s.of_type("event")
+    times = [float(r["t_s"]) for r in states]
+    # expected counts, from the rules stated in instruments.panel
+    n_display, last = 0, -1
+    for i, t in enumerate(times):
+        k = math.floor(t / DISPLAY_EVERY + 1e-9)
+        if k > last or i == len(times) - 1:
+            n_display += 1
+            last = k
+    n_pred, last = 0, -1
+    for r, t in zip(states, times):
+        k = math.floor(t / PREDICT_EVERY + 1e-9)
+        if k > last:
+            last = k
+            n_pred += r["alt_ft"] > 100_000.0
+    reader, timed, static = rows_by_entity(case3_rrd)
+    assert [(r.application_id) for r in reader.recordings()] == [bp.APP_ID]
+    assert len(reader.blueprints()) >= 1                       # the layout travels in the file
+    assert len(states) > 20_000 and n_display == 2_150 and n_pred == 22
+    for e in SERIES_ENTITIES:
+        assert timed[e] == len(states), (e, timed[e])
+    for e in DISPLAY_ENTITIES:
+        assert timed[e] == n_display, (e, timed[e])
+    for e in TRAIL_ENTITIES:
+        assert timed[e] == n_display - 1, (e, timed[e])
+    for e in PREDICTION_ENTITIES:
+        assert timed[e] == n_pred, (e, timed[e])
+    assert timed[bp.EVENTS] == len(events) >= 4               # first min / max, the bank step, end
+    for e in STATIC_ENTITIES:
+        assert static[e] >= 1, e
+
+
+def test_attitude_conventions():
+    """The vehicle's nose in NED is (cos th cos psi, cos th sin psi, -sin th), and the ADI horizon
+    moves down for nose up and turns counter-clockwise on screen for a right bank."""
+    from sim_server.dynamics import frames
+    for phi, th, psi in ((0.0, 14.0, 120.0), (45.0, 10.0, 350.0), (-30.0, -5.0, 60.0)):
+        c = frames.C_body_from_ned_euler(*map(math.radians, (phi, th, psi)))
+        q = attitude.ned_from_body_xyzw(frames.quat_from_C(c))
+        nose = attitude.rotate(q, [1.0, 0.0, 0.0])
+        t, p = math.radians(th), math.radians(psi)
+        assert np.allclose(nose, [math.cos(t) * math.cos(p), math.cos(t) * math.sin(p), -math.sin(t)])
+        right = attitude.rotate(q, [0.0, 1.0, 0.0])
+        assert abs(right[2] - math.sin(math.radians(phi)) * math.cos(t)) < 1e-12   # right wing down
+    level = attitude.adi_dynamic(0.0, 0.0, 0.0)["horizon"][0]
+    up = attitude.adi_dynamic(10.0, 0.0, 0.0)["horizon"][0]
+    assert abs(level[:, 1]).max() < 1e-9 and np.all(up[:, 1] > 30.0)       # y down: lower
+    banked = attitude.adi_dynamic(0.0, 30.0, 0.0)["horizon"][0]
+    r_end = banked[np.argmax(banked[:, 0])]
+    assert r_end[1] < -10.0                                    # right end higher on screen
+
+
+def test_panel_cli_errors(tmp_path):
+    r = udoftt("panel", "--session", str(tmp_path / "nope.msgpack"), "--save", str(tmp_path / "x.rrd"))
+    assert r.returncode == 2 and "no such file" in r.stderr and "Traceback" not in r.stderr
+    r = udoftt("panel", "--session", str(tmp_path / "nope.msgpack"))
+    assert r.returncode == 2 and "no output" in r.stderr
+    r = udoftt("panel", "--session", "x.msgpack", "--connect", "tcp/127.0.0.1:1", "--save", "x.rrd")
+    assert r.returncode == 2 and "cannot be combined" in r.stderr
+    bad = tmp_path / "bad.msgpack"
+    bad.write_bytes(b"not a session")
+    r = udoftt("panel", "--session", str(bad), "--save", str(tmp_path / "x.rrd"))
+    assert r.returncode == 2 and "session" in r.stderr and "Traceback" not in r.stderr
+    port = free_port()
+    r = udoftt("panel", "--connect", f"tcp/127.0.0.1:{port}", "--save", str(tmp_path / "x.rrd"),
+               timeout=60)
+    assert r.returncode == 3 and "no udoftt server" in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.slow
+def test_live_panel_over_zenoh(tmp_path):
+    """A real server at 20x publishing every frame; the panel subscribes, logs and predicts in
+    its background process; the .rrd has series, displays, predictions and the events."""
+    srv = ServerProcess("case3", tmp_path, "--speed", "20", sim_id="live")
+    rrd = tmp_path / "live.rrd"
+    try:
+        r = subprocess.run([sys.executable, "-m", "sim_server", "panel", "--connect", srv.endpoint,
+                            "--save", str(rrd), "--duration", "14", "--predict-every", "2"],
+                           capture_output=True, text=True, timeout=120, cwd=REPO)
+    finally:
+        srv.stop()
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "watching udoftt/live (case3)" in r.stdout
+    v = subprocess.run([rerun_cli(), "rrd", "verify", str(rrd)], capture_output=True, text=True)
+    assert v.returncode == 0 and "1 file verified" in v.stderr, v.stderr
+    _reader, timed, static = rows_by_entity(rrd)
+    n = timed["series/altitude"]
+    assert n > 2_000, n                                     # ~1,000 frames/s of sim at 20x
+    assert all(timed[e] == n for e in SERIES_ENTITIES)
+    assert 50 <= timed[bp.ATT_VEHICLE] <= n                  # one per render tick with news
+    assert timed[bp.MAP_FOOTPRINT] >= 2                       # the background predictor ran
+    assert timed[bp.EVENTS] >= 2                              # first minimum, the 185 s bank step
+    assert static[f"{bp.HV_CORRIDOR}/glide_clmax"] == 1
+
+
+OCR_TITLES = ["corridor", "footprint", "attitude", "indicator", "angles", "events", "readout",
+              "altitude", "velocity", "flight", "dynamic", "heating", "load", "mach", "range"]
+BROWSER_ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+                "--disable-background-networking", "--disable-dev-shm-usage"]
+
+
+def _colour_pixels(rgb, colour, tol=40):
+    return int((np.abs(rgb - np.array(colour)).sum(-1) <= tol).sum())
+
+
+@pytest.mark.slow
+def test_web_viewer_shows_the_panel(case3_session, tmp_path):
+    from PIL import Image
+    from playwright.sync_api import sync_playwright
+
+    from instruments import views
+    chromium = shutil.which("chromium") or "/usr/bin/chromium"
+    assert os.path.exists(chromium), "apt-get install -y chromium tesseract-ocr"
+    assert shutil.which("tesseract"), "apt-get install -y tesseract-ocr"
+    gport, wport = free_port(), free_port()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sim_server", "panel", "--session", str(case3_session), "--web",
+         "--grpc-port", str(gport), "--web-port", str(wport), "--until", "700",
+         "--display-every", "1", "--predict-every", "100", "--serve-for", "300"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=REPO)
+    out_dir = os.environ.get("PANEL_SCREENSHOT_DIR") or str(tmp_path)
+    png = os.path.join(out_dir, "panel.png")
+    try:
+        url, lines = None, []
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            if not line:
+                break
+            lines.append(line)
+            m = re.search(r"web viewer at (\S+)", line)
+            if m:
+                url = m.group(1)
+            if "serving the web viewer" in line:
+                break
+        assert url and url.startswith("http://127.0.0.1:"), "".join(lines)
+        assert urllib.parse.quote(f"rerun+http://127.0.0.1:{gport}/proxy", safe="") in url
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=chromium, args=BROWSER_ARGS, headless=True)
+            page = browser.new_page(viewport={"width": 1600, "height": 1000})
+            page.route("**/*", lambda r: r.continue_() if urllib.parse.urlparse(r.request.url).hostname
+                       in ("127.0.0.1", "localhost") else r.abort())
+            t0 = time.monotonic()
+            page.goto(url + "&renderer=webgl&persist=0", wait_until="load")
+            page.wait_for_selector("#the_canvas_id.visible", timeout=60_000)
+            while True:          # wait for content: corridor, flown path, footprint drawn
+                page.screenshot(path=png)
+                rgb = np.asarray(Image.open(png).convert("RGB")).astype(int)
+                seen = {name: _colour_pixels(rgb, col) for name, col in
+                        (("heating", views.CORRIDOR_STYLE["heating"][0]),
+                         ("flown", views.C_FLOWN), ("footprint", (0, 230, 120)))}
+                if rgb.std() > 20 and min(seen.values()) > 150:
+                    break
+                assert time.monotonic() - t0 < 150, f"the panel never drew: {seen}"
+                time.sleep(1.0)
+            # OCR of the 2x upscaled screenshot (egui text is small); the viewer keeps
+            # streaming for a while, so read up to four screenshots and pool the words
+            words, missing = "", OCR_TITLES
+            for _ in range(4):
+                time.sleep(3.0)
+                page.screenshot(path=png)
+                big = Image.open(png).convert("L")
+                big = big.resize((big.width * 2, big.height * 2), Image.LANCZOS)
+                big.save(tmp_path / "ocr.png")
+                words += subprocess.run(["tesseract", str(tmp_path / "ocr.png"), "-", "--psm", "11"],
+                                        capture_output=True, text=True, timeout=300).stdout.lower()
+                missing = [t for t in OCR_TITLES if t not in words]
+                if not missing:
+                    break
+            browser.close()
+        assert not missing, (missing, words[:3000])
+        assert os.path.getsize(png) < 400_000
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        if proc.stdout:
+            proc.stdout.close()

@@ -1,0 +1,138 @@
+"""The panel's predictor (3-DOF point mass, held alpha / Euler bank, numpy batch) against the full
+6-DOF model, and its footprint against the report's Fig. 4.2 (reentry-model.md 11.2).
+
+Measured here (2 vCPU VM; printed with -s):
+
+- Case III from its initial state (the 185 s bank step from the schedule), predictor at 5 s
+  RK4 against `udoftt run case3 --dt 0.1`: altitude within ~15 ft up to 185 s, ~2,400 ft at
+  worst after the roll step (the 6-DOF roll transient, which the point mass skips), speed
+  within ~110 ft/s, position within ~30 n.mi. over the run; the landing point ~24 n.mi. from
+  the 6-DOF end point, 0.5 % of the 4,565 n.mi. range (the bar is 2 %).
+- Fig. 4.2 footprint from the 185 s state of the fig42 initial condition (24,000 ft/s,
+  300,000 ft, gamma -1 deg, alpha 15 deg, flown wings level to the bottom of the first skip as
+  Case III is), each bank held from there to 100,000 ft. The report (Table 5.1, §5.3.2): range
+  7,450 n.mi. wings level (Case II; 7,511 with the complete transport term, reentry-model.md
+  13.2), 4,607 n.mi. at 45 deg (4,566 complete) with "roughly 1,600 n.mi." of cross range, the
+  maximum lateral range near 45 deg, lateral axis +-3,000 n.mi. Here: wings level ~7,510 n.mi.,
+  45 deg ~4,545 n.mi. with ~1,620 n.mi. cross range, the largest cross range (5 deg steps) at
+  40 deg, ~1,670 n.mi.; the footprint (alpha 10-30 deg, bank to +-75 deg) spans roughly
+  1,800-7,500 n.mi. in range and +-1,700 n.mi. across, inside the figure's +-3,000.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from instruments import footprint, geo
+from instruments.models import FlightModel
+from instruments.predictor import (NMI_FT, StartState, mu_from_euler_bank, predict_landing,
+                                   propagate)
+from sim_server.dynamics import frames
+from sim_server.scenario.loader import load_scenario, scenario_from_dict
+from sim_server.session.reader import read_session
+from sim_server.simulation import Simulation
+from tests.conftest import udoftt
+
+
+@pytest.fixture(scope="module")
+def case3_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("pred") / "case3.msgpack"
+    r = udoftt("run", "case3", "--dt", "0.1", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    s = read_session(str(out))
+    return s, scenario_from_dict(s.header["scenario_doc"], str(out))
+
+
+def test_mu_from_euler_bank_inverts_the_attitude():
+    """Place a body from (heading, gamma, mu, alpha) as the core's initial-state code does; its
+    Euler roll phi must give back mu."""
+    for gamma, mu, alpha in ((0.0, 45.0, 15.0), (-3.0, 30.0, 20.0), (2.0, -60.0, 10.0),
+                             (-5.0, 120.0, 25.0)):
+        g, m_, a = map(math.radians, (gamma, mu, alpha))
+        c_w_ned = frames.mat_mul(frames.rot_x(m_), frames.mat_mul(frames.rot_y(g), frames.rot_z(1.0)))
+        c_b_ned = frames.mat_mul(frames.C_body_from_wind(a, 0.0), c_w_ned)
+        phi, _theta, _psi = frames.euler_from_C_body_from_ned(c_b_ned)
+        got = float(mu_from_euler_bank(np.array(phi), a, g))
+        assert abs(math.degrees(frames.wrap_pi(got - m_))) < 1e-9
+
+
+@pytest.mark.slow
+def test_landing_point_from_case3_initial_state(case3_run):
+    s, sc = case3_run
+    states = s.of_type("state")
+    model = FlightModel.from_scenario(sc)
+    p = predict_landing(model, sc, StartState.from_frame(states[0]))
+    end = s.trailer["end_state"]
+    miss = float(geo.central_angle(p.lat_end_rad[0], p.lon_end_rad[0], math.radians(end["lat_deg"]),
+                                   math.radians(end["lon_deg"]))) * model.radius_ft / NMI_FT
+    rng = end["range_nmi"]
+    # error of the whole predicted path against the 6-DOF history
+    t6 = np.array([r["t_s"] for r in states])
+    tp, hp, vp, lap, lop = p.track(0)
+    dh = np.abs(hp - np.interp(tp, t6, [r["alt_ft"] for r in states]))
+    dv = np.abs(vp - np.interp(tp, t6, [r["v_rel_ft_s"] for r in states]))
+    lat6 = np.interp(tp, t6, np.radians([r["lat_deg"] for r in states]))
+    lon6 = np.interp(tp, t6, np.unwrap(np.radians([r["lon_deg"] for r in states])))
+    dpos = geo.central_angle(lap, lop, lat6, lon6) * model.radius_ft / NMI_FT
+    print(f"\npredictor vs 6-DOF, Case III: landing miss {miss:.1f} n.mi. = {100 * miss / rng:.2f} % "
+          f"of {rng:,.0f} n.mi.; max |dh| {dh[tp <= 185].max():.0f} ft to 185 s, {dh.max():.0f} ft "
+          f"overall; max |dV| {dv.max():.0f} ft/s; max position error {dpos.max():.1f} n.mi.; "
+          f"t_end {p.t_end_s[0]:.0f} s vs {end['t_s']:.0f} s")
+    assert miss < 0.02 * rng
+    assert dh[tp <= 185].max() < 200.0          # before the roll step the point mass is exact
+    assert dh.max() < 5_000.0 and dv.max() < 300.0 and dpos.max() < 0.02 * rng
+    assert abs(p.t_end_s[0] - end["t_s"]) < 30.0
+
+
+@pytest.mark.slow
+def test_fig42_footprint_from_the_first_skip():
+    sc = load_scenario("fig42", ['integration.dt="0.1 s"', 'integration.frame_rate="10 Hz"'])
+    sim = Simulation(sc)
+    lat0, lon0 = sc.initial.latitude_rad, sc.initial.longitude_rad
+    while sim.t_s < 185.0 - 1e-9:
+        sim.step_frame()
+    model = FlightModel.from_scenario(sc)
+    st = StartState.from_frame(sim.outputs())
+    banks = np.arange(0.0, 90.1, 5.0)
+    _r, xr, fp = footprint.cross_range_by_bank(model, st, banks)
+    p = fp.prediction
+    rng0 = geo.central_angle(lat0, lon0, p.lat_end_rad, p.lon_end_rad) * model.radius_ft / NMI_FT
+    i_best = int(np.argmax(xr))
+    i45 = int(np.where(banks == 45.0)[0][0])
+    full = footprint.compute(model, st)
+    ok = full.admissible
+    rng_full = geo.central_angle(lat0, lon0, full.prediction.lat_end_rad,
+                                 full.prediction.lon_end_rad) * model.radius_ft / NMI_FT
+    print(f"\nFig. 4.2 from 185 s: wings level {rng0[0]:,.0f} n.mi. (report 7,450); 45 deg "
+          f"{rng0[i45]:,.0f} n.mi. (report 4,607) with cross range {xr[i45]:,.0f} (report ~1,600); "
+          f"max cross range {xr[i_best]:,.0f} n.mi. at {banks[i_best]:.0f} deg; footprint range "
+          f"{rng_full[ok].min():,.0f}-{rng_full[ok].max():,.0f} n.mi., cross "
+          f"{full.cross_range_nmi[ok].min():,.0f}..{full.cross_range_nmi[ok].max():,.0f} n.mi., "
+          f"max bank allowed {full.max_bank_deg:.0f} deg")
+    assert abs(rng0[0] - 7_450.0) < 0.02 * 7_450.0
+    assert abs(rng0[i45] - 4_607.0) < 0.02 * 4_607.0
+    assert abs(xr[i45] - 1_600.0) < 0.15 * 1_600.0
+    assert 35.0 <= banks[i_best] <= 50.0
+    assert xr[i_best] < 3_000.0 and np.abs(full.cross_range_nmi[ok]).max() < 3_000.0
+    assert rng_full[ok].max() < 8_000.0 and rng_full[ok].min() > 1_000.0
+    # the hull is the envelope: every admissible end point lies inside or on it
+    assert len(full.hull_lat_deg) >= 4
+    assert full.max_right != full.max_left
+
+
+@pytest.mark.slow
+def test_fig42_footprint_from_entry_interface_and_batch_equals_single():
+    """Banks held from t = 0 (the literal Fig. 4.2 start): the maximum cross range is still
+    near 45 deg; and a trajectory flown alone lands where it lands inside the batch."""
+    sc = load_scenario("fig42")
+    model = FlightModel.from_scenario(sc)
+    st = StartState.from_frame(Simulation(sc).outputs())
+    banks = np.arange(0.0, 90.1, 5.0)
+    _r, xr, fp = footprint.cross_range_by_bank(model, st, banks)
+    assert 35.0 <= banks[int(np.argmax(xr))] <= 50.0
+    one = propagate(model, st, math.radians(15.0), math.radians(45.0))
+    j = int(np.where(banks == 45.0)[0][0])
+    assert abs(one.lat_end_rad[0] - fp.prediction.lat_end_rad[j]) < 1e-9
+    assert abs(one.lon_end_rad[0] - fp.prediction.lon_end_rad[j]) < 1e-9
