@@ -60,11 +60,10 @@ def run(args) -> int:
         print(f"{args.file}: {res.frames_compared} state frames re-flown {mode} "
               f"(scenario {res.scenario.name}, {len(session.of_type('command'))} commands)")
     if args.to_rrd:
-        try:
-            from instruments.panel import session_to_rrd
-        except ImportError:
-            raise UserError("--to-rrd: the panel is not available in this build", 3) from None
-        session_to_rrd(args.file, args.to_rrd)
+        from sim_server.cli.main import main as udoftt_main
+        rc = udoftt_main(["panel", "--session", args.file, "--save", args.to_rrd])
+        if rc:
+            return rc
         print(f"wrote {args.to_rrd}")
     if args.publish:
         from sim_server.replay_publish import publish

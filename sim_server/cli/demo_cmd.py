@@ -1,0 +1,154 @@
+"""`udoftt demo`: the README's main job, on one headless machine.
+
+Starts a server on Case III (flown as `case2` plus the console's scripted 185 s bank step, as
+product.md's contract says), the scripted console and the panel with the web viewer; prints
+the viewer's URL; waits for the flight to end; prints the Table 5.1 summary and where the
+session and the .rrd were saved. Every part is a separate process, as in a real installation.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from sim_server import schema
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("demo", help="server + scripted console + panel (web viewer) on Case III",
+                       description="Fly Case III in a few minutes: a server, the scripted console "
+                       "and the rerun panel (web viewer); save the session and the .rrd; print "
+                       "the Table 5.1 summary.")
+    p.add_argument("--speed", default="20", metavar="X",
+                   help="speed factor (default 20: Case III's 2,146 s take under 2 minutes)")
+    p.add_argument("--listen", default=schema.DEFAULT_ENDPOINT, metavar="EP")
+    p.add_argument("--web-bind", default="127.0.0.1", metavar="ADDR",
+                   help="address for the web viewer and rerun gRPC (default loopback)")
+    p.add_argument("--out", default="demo", metavar="DIR", help="where to save the session and .rrd")
+    p.add_argument("--no-panel", action="store_true", help="skip the panel")
+    p.set_defaults(func=run)
+
+
+def _udoftt(*args):
+    return [sys.executable, "-m", "sim_server", *args]
+
+
+def _wait_status(ep: str, sim_id: str, proc, timeout: float = 30.0) -> None:
+    from sim_server.bus import client_session
+    from sim_server.cli.errors import UserError
+
+    z = client_session(ep)
+    try:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if proc.poll() is not None:
+                raise UserError("demo: the server exited at start (see its message above)", 3)
+            if list(z.get(schema.key(sim_id, "status"), timeout=1.0)):
+                return
+            time.sleep(0.2)
+        raise UserError("demo: the server did not come up", 3)
+    finally:
+        z.close()
+
+
+def run(args) -> int:
+    from sim_server.cli.errors import UserError
+    from sim_server.cli.serve_cmd import _speed
+
+    _speed(args.speed)
+    os.makedirs(args.out, exist_ok=True)
+    sessions = os.path.join(args.out, "sessions")
+    rrd = os.path.join(args.out, "case3.rrd")
+    script = _script_path()
+    sim_id = "demo"
+    # clients connect to loopback even when the server listens on all interfaces (Docker)
+    connect = args.listen.replace("0.0.0.0", "127.0.0.1").replace("[::]", "[::1]")
+    procs = []
+
+    def stop_all(*_a):
+        for p in procs[::-1]:
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        for p in procs[::-1]:
+            try:
+                p.wait(20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+    server = subprocess.Popen(_udoftt("serve", "case2", "--id", sim_id, "--listen", args.listen,
+                                      "--speed", args.speed, "--paused", "--exit-at-end",
+                                      "--sessions-dir", sessions))
+    procs.append(server)
+    try:
+        _wait_status(connect, sim_id, server)
+        if not args.no_panel:
+            panel = subprocess.Popen(_udoftt("panel", "--connect", connect, "--id", sim_id,
+                                             "--web", "--web-bind", args.web_bind, "--save", rrd))
+            procs.append(panel)
+        console = subprocess.Popen(_udoftt("console", "--connect", connect, "--id", sim_id,
+                                           "--script", script, "--origin", "demo-script"))
+        procs.append(console)
+        time.sleep(1.0)
+        _control(connect, sim_id, "resume")
+        server.wait()
+        console_rc = console.wait(30) if console.poll() is None else console.returncode
+        time.sleep(2.0)            # let the panel log the last frames
+    except KeyboardInterrupt:
+        print("demo: interrupted", file=sys.stderr)
+        stop_all()
+        return 130
+    finally:
+        stop_all()
+    files = sorted(f for f in os.listdir(sessions) if f.endswith(".msgpack")) if os.path.isdir(sessions) else []
+    if not files:
+        raise UserError("demo: no session was recorded", 3)
+    session_path = os.path.join(sessions, files[-1])
+    _summary(session_path)
+    print(f"\nsession: {session_path}")
+    if not args.no_panel:
+        print(f"panel recording: {rrd} (open it with: rerun {rrd})")
+    if console_rc not in (0, None):
+        print(f"demo: the console exited with {console_rc}", file=sys.stderr)
+        return 3
+    return 0
+
+
+def _script_path() -> str:
+    from sim_server.scenario.loader import shipped_scenarios_dir
+
+    d = shipped_scenarios_dir()
+    return str(d / "scripts" / "case3.script")
+
+
+def _control(ep: str, sim_id: str, op: str) -> None:
+    import msgpack
+
+    from sim_server.bus import client_session
+
+    z = client_session(ep)
+    try:
+        for _ in z.get(schema.key(sim_id, "control"), payload=msgpack.packb({"v": 1, "op": op}),
+                       timeout=5.0):
+            pass
+    finally:
+        z.close()
+
+
+def _summary(path: str) -> None:
+    from sim_server.cli.run_cmd import EVENT_COLUMNS
+    from sim_server.session.reader import read_session
+
+    s = read_session(path)
+    rows = []
+    for e in s.of_type("event"):
+        if e.get("kind") in ("first_altitude_minimum", "first_altitude_maximum") and e.get("epoch", 0) == 0:
+            rows.append((e["kind"].replace("_altitude_", " ").replace("first ", "first "), e["data"]))
+        if e.get("kind") == "end" and "last_above" in e.get("data", {}):
+            rows.append(("end (last above)", e["data"]["last_above"]))
+            rows.append(("end (crossing)", e["data"]["crossing"]))
+    print("\nCase III (Table 5.1 events):")
+    print(f"{'':18}" + "".join(f"{c[0]:>14}" for c in EVENT_COLUMNS))
+    for label, o in rows:
+        print(f"{label:18}" + "".join(f"{fmt.format(o[key]):>14}" for _, key, fmt in EVENT_COLUMNS))
