@@ -87,11 +87,11 @@ def run(args) -> int:
             panel = subprocess.Popen(_udoftt("panel", "--connect", connect, "--id", sim_id,
                                              "--web", "--web-bind", args.web_bind, "--save", rrd))
             procs.append(panel)
+            time.sleep(3.0)        # the panel subscribes before the flight starts
         console = subprocess.Popen(_udoftt("console", "--connect", connect, "--id", sim_id,
-                                           "--script", script, "--origin", "demo-script"))
+                                           "--script", script, "--origin", "demo-script",
+                                           "--resume"))
         procs.append(console)
-        time.sleep(1.0)
-        _control(connect, sim_id, "resume")
         server.wait()
         console_rc = console.wait(30) if console.poll() is None else console.returncode
         time.sleep(2.0)            # let the panel log the last frames
@@ -120,20 +120,6 @@ def _script_path() -> str:
 
     d = shipped_scenarios_dir()
     return str(d / "scripts" / "case3.script")
-
-
-def _control(ep: str, sim_id: str, op: str) -> None:
-    import msgpack
-
-    from sim_server.bus import client_session
-
-    z = client_session(ep)
-    try:
-        for _ in z.get(schema.key(sim_id, "control"), payload=msgpack.packb({"v": 1, "op": op}),
-                       timeout=5.0):
-            pass
-    finally:
-        z.close()
 
 
 def _summary(path: str) -> None:

@@ -1,0 +1,145 @@
+"""Boost guidance phases (Martinsen 1968 pp. 37-40; boost-model.md sections 8 and 14).
+
+Vertical rise until |V_RW| >= 150 ft/s; tilt at `tilt_rate` up to `tilt_deg` in the launch
+azimuth plane, held until the relative wind is `tilt_deg` from the vertical; gravity turn on
+the relative wind; at r >= r_p = a(1 - e), V_go steering c = V_go/|V_go| with
+V_go = V_REQ(r) - v (eqs. 32-37); cut-off at |V_go| < 10 ft/s, tested every step end.
+"""
+from __future__ import annotations
+
+import math
+
+from sim_server.boost import orbital
+
+VERTICAL, TILT, GRAVITY_TURN, VGO_STEERING, CUTOFF = range(5)
+PHASE_NAMES = ("vertical_rise", "tilt", "gravity_turn", "vgo_steering", "cutoff")
+
+
+def launch_azimuth(lat_gc_rad, inc_rad, v_p, r_l, omega_e=orbital.OMEGA_E):
+    """(A_i, A_r) rad on the north-east branch; raises Infeasible if cos i / cos lat > 1."""
+    s = math.cos(inc_rad) / math.cos(lat_gc_rad)
+    if s > 1.0 + 1e-12:
+        raise orbital.Infeasible(
+            f"launch latitude {math.degrees(lat_gc_rad):.2f} deg exceeds the inclination "
+            f"{math.degrees(inc_rad):.2f} deg: no launch azimuth reaches that plane")
+    a_i = math.asin(min(1.0, s))
+    a_r = math.atan2(v_p * math.sin(a_i) - omega_e * r_l * math.cos(lat_gc_rad),
+                     v_p * math.cos(a_i))
+    return a_i, a_r
+
+
+def unit(v):
+    n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    return (v[0] / n, v[1] / n, v[2] / n)
+
+
+def cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def downrange(r_vec, az):
+    """Horizontal unit vector at azimuth az (from geocentric north, toward east)."""
+    x, y, z = r_vec
+    rxy = math.hypot(x, y)
+    r = math.sqrt(rxy * rxy + z * z)
+    sl, cl = z / r, rxy / r
+    co, so = (x / rxy, y / rxy) if rxy > 0.0 else (1.0, 0.0)
+    n = (-sl * co, -sl * so, cl)
+    e = (-so, co, 0.0)
+    ca, sa = math.cos(az), math.sin(az)
+    return (ca * n[0] + sa * e[0], ca * n[1] + sa * e[1], ca * n[2] + sa * e[2])
+
+
+class BoostGuidance:
+    """Phase logic; `step` is called once per integration step (commands held over it)."""
+
+    def __init__(self, a, e, inc, azimuth_r, eta_pad, tilt_deg=34.0, tilt_rate_deg_s=3.0,
+                 rise_speed=150.0, cutoff_ft_s=10.0, mu=orbital.MU):
+        self.a, self.e, self.inc, self.mu = a, e, inc, mu
+        self.r_p = a * (1.0 - e)
+        self.az = azimuth_r
+        self.eta_pad = eta_pad
+        self.tilt = math.radians(tilt_deg)
+        self.tilt_rate = math.radians(tilt_rate_deg_s)
+        self.rise_speed = rise_speed
+        self.cutoff = cutoff_ft_s
+        self.phase = VERTICAL
+        self.t_tilt = None
+        self.vgo = None
+        self.vgo_mag = None
+
+    def step(self, t, r_vec, v_vec, wind, allow_cutoff=True):
+        """Return (c, eta_ref, transitions) for the state at time t; transitions lists the
+        phases entered at this step (in order). With allow_cutoff False (manual attitude
+        hold) V_go is still computed but the cut-off phase is not entered."""
+        entered = []
+        u = unit(r_vec)
+        v_rw = math.sqrt(dot(wind, wind))
+        r = math.sqrt(dot(r_vec, r_vec))
+        if self.phase == VERTICAL and v_rw >= self.rise_speed:
+            self.phase, self.t_tilt = TILT, t
+            entered.append(TILT)
+        if self.phase == TILT and v_rw > 0.0:
+            gam = math.acos(max(-1.0, min(1.0, dot(wind, u) / v_rw)))
+            th_c = min(self.tilt, self.tilt_rate * (t - self.t_tilt))
+            if th_c >= self.tilt and gam >= self.tilt:
+                self.phase = GRAVITY_TURN
+                entered.append(GRAVITY_TURN)
+        if self.phase == GRAVITY_TURN and r >= self.r_p:
+            self.phase = VGO_STEERING
+            entered.append(VGO_STEERING)
+        if self.phase == VGO_STEERING:
+            vr = orbital.required_velocity(r_vec[0], r_vec[1], r_vec[2], self.a, self.e,
+                                           self.inc, self.mu)
+            self.vgo = (vr[0] - v_vec[0], vr[1] - v_vec[1], vr[2] - v_vec[2])
+            self.vgo_mag = math.sqrt(dot(self.vgo, self.vgo))
+            if allow_cutoff and self.vgo_mag < self.cutoff:
+                self.phase = CUTOFF
+                entered.append(CUTOFF)
+        if self.phase == VERTICAL:
+            return u, self.eta_pad, entered
+        if self.phase == TILT:
+            th_c = min(self.tilt, self.tilt_rate * (t - self.t_tilt))
+            if th_c <= 0.0:
+                return u, self.eta_pad, entered
+            d = downrange(r_vec, self.az)
+            c = (math.cos(th_c) * u[0] + math.sin(th_c) * d[0],
+                 math.cos(th_c) * u[1] + math.sin(th_c) * d[1],
+                 math.cos(th_c) * u[2] + math.sin(th_c) * d[2])
+        elif self.phase == GRAVITY_TURN:
+            c = unit(wind)
+        elif self.phase == VGO_STEERING:
+            c = unit(self.vgo)
+        else:
+            return None, None, entered
+        return c, unit(cross(u, c)), entered
+
+
+def manual_command(r_vec, wind, alpha, beta, bank):
+    """Manual attitude hold (boost-model.md 14.13): the thrust axis at pitch `alpha` (toward the
+    local vertical, alpha = gamma - theta) and yaw `beta` (toward the left, +eta side) from the
+    relative wind, rolled by `bank` (right wing down positive) from wings level.
+    Returns (c, eta_ref)."""
+    u = unit(r_vec)
+    v = math.sqrt(dot(wind, wind))
+    w = unit(wind) if v > 1.0 else u
+    n = cross(u, w)
+    sn = math.sqrt(dot(n, n))
+    if sn < 1e-9:                      # wind along the vertical: pick any horizontal axis
+        n = cross(u, (0.0, 0.0, 1.0)) if abs(u[2]) < 0.9 else cross(u, (1.0, 0.0, 0.0))
+        sn = math.sqrt(dot(n, n))
+    n = (n[0] / sn, n[1] / sn, n[2] / sn)
+    h = cross(w, n)                    # in the vertical plane, toward the local vertical
+    ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
+    c = tuple(cb * (ca * w[i] + sa * h[i]) + sb * n[i] for i in range(3))
+    c = unit(c)
+    e0 = cross(u, c)
+    s0 = math.sqrt(dot(e0, e0))
+    e0 = (e0[0] / s0, e0[1] / s0, e0[2] / s0) if s0 > 1e-9 else n
+    z0 = cross(c, e0)
+    cp, sp = math.cos(bank), math.sin(bank)
+    return c, tuple(cp * e0[i] + sp * z0[i] for i in range(3))

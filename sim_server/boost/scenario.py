@@ -1,0 +1,178 @@
+"""Boost scenario files (``scenarios/boost01.toml`` ... ``boost16.toml``; boost-model.md 14.14).
+
+A boost scenario is recognised by ``[scenario] kind = "boost"``. Quantities are strings with
+a unit (product.md "Quantities", parsed by sim_server.units); bare numbers only where the
+quantity is dimensionless (eccentricity, zeta). Tables:
+
+    [scenario]   name, title, description, kind = "boost", table3_case
+    [model]      gravity = "j2_j6", atmosphere = "ussa62_isothermal_180k", rotation = true
+    [vehicle]    name = "martinsen_1968"  (stage data: sim_server/boost/vehicle.py; the unit
+                 list has no force unit, so thrust curves and weights are not inline)
+    [launch]     site, latitude (geodetic), longitude, height
+    [target]     semimajor_axis, eccentricity, inclination
+    [guidance]   tilt_angle, tilt_rate, vertical_rise_speed, cutoff_vgo
+    [autopilot]  wn, zeta, wn_roll, zeta_roll
+    [integration] dt
+    [stop]       max_time
+
+Targets that geometry alone rules out (launch latitude above the inclination) are refused by
+`check_feasible` before launch with a clear message; propellant shortfalls are found in flight.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+
+from sim_server.boost import guidance, orbital
+from sim_server.boost.flight import fly
+from sim_server.units import parse_quantity
+
+_TABLES = {
+    "scenario": {"name", "title", "description", "kind", "table3_case", "note"},
+    "model": {"gravity", "atmosphere", "rotation"},
+    "vehicle": {"name"},
+    "launch": {"site", "latitude", "longitude", "height"},
+    "target": {"semimajor_axis", "eccentricity", "inclination"},
+    "guidance": {"tilt_angle", "tilt_rate", "vertical_rise_speed", "cutoff_vgo"},
+    "autopilot": {"wn", "zeta", "wn_roll", "zeta_roll"},
+    "integration": {"dt"},
+    "stop": {"max_time"},
+}
+
+
+class BoostScenarioError(ValueError):
+    pass
+
+
+class NotReachable(BoostScenarioError):
+    """The target cannot be flown from this launch site (refused before launch)."""
+
+
+@dataclass(frozen=True)
+class BoostScenario:
+    name: str
+    title: str
+    site: str
+    lat_deg: float
+    lon_deg: float
+    height_ft: float
+    a_ft: float
+    e: float
+    inc_deg: float
+    tilt_deg: float
+    tilt_rate_deg_s: float
+    rise_speed_ft_s: float
+    cutoff_ft_s: float
+    wn: float
+    zeta: float
+    wn_roll: float
+    zeta_roll: float
+    dt: float
+    max_time_s: float
+    table3_case: int = 0
+
+
+def is_boost_document(doc):
+    return doc.get("scenario", {}).get("kind") == "boost"
+
+
+def from_dict(doc, origin="<dict>"):
+    for tname, table in doc.items():
+        if tname not in _TABLES:
+            raise BoostScenarioError(f"{origin}: unknown table [{tname}]")
+        for key in table:
+            if key not in _TABLES[tname]:
+                raise BoostScenarioError(f"{origin}: unknown key {tname}.{key}")
+
+    def q(tname, key, dim, default=None):
+        v = doc.get(tname, {}).get(key)
+        if v is None:
+            if default is None:
+                raise BoostScenarioError(f"{origin}: missing {tname}.{key}")
+            v = default
+        try:
+            return parse_quantity(v, dim)
+        except ValueError as exc:
+            raise BoostScenarioError(f"{origin}: {tname}.{key}: {exc}") from None
+
+    def num(tname, key, default=None):
+        v = doc.get(tname, {}).get(key, default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise BoostScenarioError(f"{origin}: {tname}.{key} must be a number, got {v!r}")
+        return float(v)
+
+    s = doc.get("scenario", {})
+    if s.get("kind") != "boost":
+        raise BoostScenarioError(f"{origin}: not a boost scenario ([scenario] kind = \"boost\")")
+    m = doc.get("model", {})
+    if m.get("gravity", "j2_j6") != "j2_j6":
+        raise BoostScenarioError(f"{origin}: boost gravity must be \"j2_j6\"")
+    if m.get("atmosphere", "ussa62_isothermal_180k") != "ussa62_isothermal_180k":
+        raise BoostScenarioError(f"{origin}: boost atmosphere must be \"ussa62_isothermal_180k\"")
+    if doc.get("vehicle", {}).get("name", "martinsen_1968") != "martinsen_1968":
+        raise BoostScenarioError(f"{origin}: unknown boost vehicle")
+    e = num("target", "eccentricity")
+    if not 0.0 < e < 1.0:
+        raise BoostScenarioError(f"{origin}: target.eccentricity must be in (0, 1) (p. 34)")
+    r2d = 180.0 / math.pi
+    return BoostScenario(
+        name=str(s.get("name", origin)), title=str(s.get("title", "")),
+        site=str(doc.get("launch", {}).get("site", "")),
+        lat_deg=q("launch", "latitude", "angle") * r2d,
+        lon_deg=q("launch", "longitude", "angle") * r2d,
+        height_ft=q("launch", "height", "length", "0 ft"),
+        a_ft=q("target", "semimajor_axis", "length"), e=e,
+        inc_deg=q("target", "inclination", "angle") * r2d,
+        tilt_deg=q("guidance", "tilt_angle", "angle", "34 deg") * r2d,
+        tilt_rate_deg_s=q("guidance", "tilt_rate", "angular_rate", "3 deg/s") * r2d,
+        rise_speed_ft_s=q("guidance", "vertical_rise_speed", "speed", "150 ft/s"),
+        cutoff_ft_s=q("guidance", "cutoff_vgo", "speed", "10 ft/s"),
+        wn=q("autopilot", "wn", "angular_rate", "2.2 rad/s"),
+        zeta=num("autopilot", "zeta", 0.7),
+        wn_roll=q("autopilot", "wn_roll", "angular_rate", "5 rad/s"),
+        zeta_roll=num("autopilot", "zeta_roll", 0.7),
+        dt=q("integration", "dt", "time", "0.01 s"),
+        max_time_s=q("stop", "max_time", "time", "300 s"),
+        table3_case=int(s.get("table3_case", 0)))
+
+
+def load(name_or_path):
+    """Load a boost scenario by shipped name (``boost01``) or path."""
+    from sim_server.scenario.loader import resolve_scenario_path
+    path = resolve_scenario_path(name_or_path)
+    with open(path, "rb") as fh:
+        doc = tomllib.load(fh)
+    return from_dict(doc, str(name_or_path))
+
+
+def check_feasible(scn):
+    """Refuse, before launch, a target that no launch azimuth reaches (latitude above i)."""
+    lat = math.radians(scn.lat_deg)
+    # geocentric latitude of the pad (the orbit plane passes through the geocentre)
+    f = orbital.F_E
+    lat_gc = math.atan((1.0 - f) ** 2 * math.tan(lat))
+    inc = math.radians(scn.inc_deg)
+    if abs(lat_gc) > min(inc, math.pi - inc) + 1e-12:
+        raise NotReachable(
+            f"{scn.name}: target not reachable: launch latitude {scn.lat_deg:.2f} deg "
+            f"({scn.site}) is above the target inclination {scn.inc_deg:.2f} deg, so eq. (32) "
+            "has no solution (no launch azimuth; a dog-leg is not modelled)")
+    return True
+
+
+def run(scn, **kw):
+    """Check feasibility, then fly; returns a flight.BoostResult."""
+    check_feasible(scn)
+    try:
+        return fly(scn.a_ft, scn.e, scn.inc_deg, lat_deg=scn.lat_deg, lon_deg=scn.lon_deg,
+                   height_ft=scn.height_ft, tilt_deg=scn.tilt_deg,
+                   tilt_rate_deg_s=scn.tilt_rate_deg_s, rise_speed_ft_s=scn.rise_speed_ft_s,
+                   cutoff_ft_s=scn.cutoff_ft_s, wn=scn.wn, zeta=scn.zeta, wn_roll=scn.wn_roll,
+                   zeta_roll=scn.zeta_roll, dt=scn.dt, t_max=scn.max_time_s, **kw)
+    except orbital.Infeasible as exc:        # pragma: no cover - check_feasible catches it
+        raise NotReachable(f"{scn.name}: target not reachable: {exc}") from None
+
+
+__all__ = ["BoostScenario", "BoostScenarioError", "NotReachable", "load", "from_dict",
+           "check_feasible", "run", "is_boost_document", "guidance"]
