@@ -44,8 +44,11 @@ def test_trajectory1_events_and_max_q(traj1):
     names = [(round(t, 6), n) for t, n, _ in traj1.events]
     assert (57.0, "staging") in names and (131.6, "staging") in names
     kinds = [n for _, n in names]
-    assert kinds == ["lift_off", "tilt", "gravity_turn", "staging", "staging",
-                     "perigee_radius_reached", "cutoff", "orbit_achieved"]
+    assert kinds == ["lift_off", "tilt", "gravity_turn", "no_attitude_control", "staging",
+                     "staging", "perigee_radius_reached", "cutoff", "orbit_achieved"]
+    # the stage-1 coast between burn-out (56.598 s) and stage-2 ignition holds no attitude
+    t_nc = [t for t, n in names if n == "no_attitude_control"][0]
+    assert 56.59 < t_nc < 56.62
     t_tilt = [t for t, n in names if n == "tilt"][0]
     assert 2.5 < t_tilt < 4.0                      # 150 ft/s relative wind at ~3.2 s
     q, alt, _t = traj1.max_q

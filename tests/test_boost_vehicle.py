@@ -139,7 +139,7 @@ def test_direction_cosine_rates_and_torque_free_rotation():
     y = _state(alt=2.0e6, h=(0.1 * ixx, 0.2 * iyy, -0.05 * iyy))
     d = f(300.0, y, (2, 0.0, 0.0, 0.0, 1))
     w = (0.1, 0.2, -0.05)
-    xi, eta, zeta = y[9:12], y[12:15], y[15:18]
+    eta, zeta = y[12:15], y[15:18]
     # xi' = w_zeta eta - w_eta zeta
     assert d[9:12] == pytest.approx(tuple(w[2] * a - w[1] * b for a, b in zip(eta, zeta)))
     # torque-free, constant mass: H' = -omega x H in body axes keeps |H| (H . H' = 0)

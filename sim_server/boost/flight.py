@@ -249,9 +249,10 @@ class BoostFlight:
             w_xi, w_eta, w_zeta = aux["w_body"]
             d_th, d_ps, d_ph = autopilot.deflections(gains, e_th, e_ps, e_ph, w_xi, w_eta, w_zeta,
                                                      vehicle.nozzle_limit_rad)
+            self._no_control_noted = False
         else:
             d_th = d_ps = d_ph = 0.0
-            if not self._no_control_noted and thr < vehicle.min_control_thrust_lb and k > 0:
+            if not self._no_control_noted:
                 self._no_control_noted = True
                 res.events.append((t, "no_attitude_control",
                                    "thrust below 1,000 lb: nozzles centred, attitude not held"))

@@ -24,7 +24,7 @@ import math
 import tomllib
 from dataclasses import dataclass
 
-from sim_server.boost import guidance, orbital
+from sim_server.boost import orbital
 from sim_server.boost.flight import fly
 from sim_server.units import parse_quantity
 
@@ -175,4 +175,4 @@ def run(scn, **kw):
 
 
 __all__ = ["BoostScenario", "BoostScenarioError", "NotReachable", "load", "from_dict",
-           "check_feasible", "run", "is_boost_document", "guidance"]
+           "check_feasible", "run", "is_boost_document"]

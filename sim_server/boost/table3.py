@@ -34,8 +34,8 @@ def run_case(name):
 
 
 def markdown(rows):
-    out = ["| scenario | site | target a 10⁶ ft | e | i ° | result | cut-off s | achieved a 10⁶ ft "
-           "| e | i ° | Δa/a | Δe | Δi ° | \\|V_go\\| ft/s | in box |",
+    out = ["| scenario | site | target a 10⁶ ft | e | i ° | result | cut-off s "
+           "| achieved a 10⁶ ft | e | i ° | Δa/a | Δe | Δi ° | \\|V_go\\| ft/s | in box |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         head = f"| {r['name']} | {r['site']} | {r['a'] / 1e6:g} | {r['e']:g} | {r['i']:g} |"

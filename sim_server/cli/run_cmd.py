@@ -79,6 +79,13 @@ def _csv_row(sim: Simulation) -> dict:
 
 def run(args) -> int:
     from sim_server.cli.errors import UserError
+    from sim_server.cli.boost_run import is_boost, run_boost
+
+    if is_boost(args.scenario):
+        if args.out or args.set or args.dt is not None or getattr(args, "script", None):
+            raise UserError(f"{args.scenario}: a boost scenario takes no --out, --set, --dt or "
+                            "--script in this build")
+        return run_boost(args.scenario)
 
     overrides = list(args.set)
     if args.dt is not None:

@@ -22,8 +22,6 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from sim_server.cli.errors import UserError
-
     failed = False
     todo = ["seed", "nesc", "boost"] if args.what == "all" else [args.what]
     for what in todo:
@@ -32,7 +30,8 @@ def run(args) -> int:
         elif what == "nesc":
             failed |= _nesc(args)
         else:
-            raise UserError(f"verify {what}: not available in this build yet", code=3)
+            from sim_server.cli.boost_run import verify_boost
+            failed |= verify_boost(Path(args.docs))
     return 1 if failed else 0
 
 

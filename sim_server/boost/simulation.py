@@ -1,0 +1,184 @@
+"""Frame-stepping core for a boost flight: the interface the real-time server drives.
+
+`BoostSimulation` mirrors `sim_server.simulation.Simulation` (step_frame, apply_command,
+schedule_command, outputs, events, snapshot/restore/reset, frame/epoch/t_s/ended) around a
+`flight.BoostFlight`, so a console can take over a boost as it does a re-entry:
+
+- guidance modes (`kind = "mode"`): `auto` (phase logic), `manual` (attitude hold: `alpha`,
+  `beta` are the pitch and yaw angles of the thrust axis from the relative wind, `bank` the
+  roll angle; set / step / ramp as for re-entry) and `abort` (also `kind = "abort"`: thrust
+  cut, nozzles centred, coast to ground impact);
+- events: lift_off, tilt, gravity_turn, staging, perigee_radius_reached, cutoff,
+  orbit_achieved, out_of_fuel, no_attitude_control, guidance_mode, command_applied, end.
+
+Frame k is the state after k * steps_per_frame steps; time comes from integers. Commands are
+applied at frame boundaries and held over the steps that follow. Not yet wired into
+sim_server/simulation.py, the scenario loader or the server (see docs/validation/boost.md).
+"""
+from __future__ import annotations
+
+import copy
+import math
+
+from sim_server.boost import orbital
+from sim_server.boost.flight import MODES, BoostFlight
+from sim_server.commands import AppliedCommand, CommandState, PendingCommand
+from sim_server.simulation import Event
+
+
+class BoostSimulation:
+    def __init__(self, scn, frame_rate_hz=10.0):
+        self.scenario = scn
+        spf = 1.0 / (frame_rate_hz * scn.dt)
+        n = round(spf)
+        if n < 1 or abs(spf - n) > 1e-9 * max(1.0, spf):
+            raise ValueError(f"frame rate {frame_rate_hz} Hz with dt {scn.dt} s gives {spf:g} "
+                             "steps per frame; expected a whole number")
+        self.steps_per_frame = n
+        self.epoch = 0
+        self.reset(new_epoch=False)
+
+    def _new_flight(self):
+        s = self.scenario
+        return BoostFlight(s.a_ft, s.e, s.inc_deg, lat_deg=s.lat_deg, lon_deg=s.lon_deg,
+                           height_ft=s.height_ft, tilt_deg=s.tilt_deg,
+                           tilt_rate_deg_s=s.tilt_rate_deg_s, rise_speed_ft_s=s.rise_speed_ft_s,
+                           cutoff_ft_s=s.cutoff_ft_s, wn=s.wn, zeta=s.zeta, wn_roll=s.wn_roll,
+                           zeta_roll=s.zeta_roll, dt=s.dt, t_max=s.max_time_s, print_times=())
+
+    def reset(self, new_epoch=True):
+        from sim_server.boost.scenario import check_feasible
+        check_feasible(self.scenario)            # refused before launch, with the reason
+        self.flight = self._new_flight()
+        self.frame = 0
+        if new_epoch:
+            self.epoch += 1
+        self.cmd = CommandState(0.0, 0.0, 0.0, "auto")
+        self.pending = []
+        self._seq = 0
+        self.events = []
+        self.applied = []
+        self.last_command = None
+        self.ended = False
+        self.end_reason = ""
+        self._n_flight_events = 0
+        self._pull_events()
+
+    # ----- time
+    @property
+    def t_s(self):
+        return self.flight.k * self.scenario.dt
+
+    def frame_time(self, frame):
+        return frame * self.steps_per_frame * self.scenario.dt
+
+    def frame_at_or_after(self, t_s):
+        k = math.ceil(t_s / self.scenario.dt - 1e-9)
+        return -(-k // self.steps_per_frame)
+
+    # ----- commands
+    def apply_command(self, kind, op="set", value_rad=0.0, rate_rad_s=0.0, mode="", id="",
+                      origin=""):
+        if self.ended:
+            raise ValueError("the run has ended")
+        if kind == "abort":
+            kind, mode = "mode", "abort"
+        if kind == "mode":
+            if mode not in MODES:
+                raise ValueError(f"unknown boost guidance mode {mode!r} (expected "
+                                 f"{', '.join(MODES)})")
+            self.flight.set_mode(mode)
+        self.cmd.apply(kind, op, value_rad, rate_rad_s, mode)
+        rec = AppliedCommand(self.frame, kind, op, value_rad, rate_rad_s, mode, id, origin)
+        self.applied.append(rec)
+        self.last_command = {"id": id, "origin": origin, "frame": self.frame, "kind": kind}
+        self.events.append(Event("command_applied", self.frame, self.t_s, rec.to_record()))
+        self._pull_events()
+        return rec
+
+    def schedule_command(self, frame, command: PendingCommand):
+        if frame < self.frame:
+            raise ValueError(f"frame {frame} is in the past (now {self.frame})")
+        self._seq += 1
+        self.pending.append((frame, self._seq, command))
+        self.pending.sort(key=lambda e: (e[0], e[1]))
+        self._apply_due()
+        return frame
+
+    def schedule_on_event(self, event, command):
+        raise ValueError(f"unknown event {event!r} for a boost (event-relative commands are "
+                         "not supported in boost)")
+
+    def _apply_due(self):
+        while self.pending and self.pending[0][0] <= self.frame and not self.ended:
+            _f, _i, c = self.pending.pop(0)
+            self.apply_command(c.kind, c.op, c.value_rad, c.rate_rad_s, c.mode, c.id, c.origin)
+
+    # ----- stepping
+    def _pull_events(self):
+        fev = self.flight.res.events
+        for t, kind, detail in fev[self._n_flight_events:]:
+            self.events.append(Event(kind, self.frame, t, {"detail": detail}))
+        self._n_flight_events = len(fev)
+
+    def step_frame(self):
+        if self.ended:
+            return False
+        fl = self.flight
+        for _ in range(self.steps_per_frame):
+            fl.manual_cmd = self.cmd.as_tuple()
+            alive = fl.step()
+            self.cmd.advance(self.scenario.dt)
+            if not alive:
+                break
+        self.frame = -(-fl.k // self.steps_per_frame)
+        self._pull_events()
+        if fl.ended or not alive:
+            self.ended = True
+            self.end_reason = fl.res.status
+            data = {"reason": fl.res.status, "detail": fl.res.reason}
+            if fl.res.status == "orbit":
+                a, e, i = fl.res.elements[:3]
+                data.update(a_ft=a, e=e, i_deg=math.degrees(i), vgo_ft_s=fl.res.vgo_cutoff)
+            self.events.append(Event("end", self.frame, self.t_s, data))
+            return False
+        self._apply_due()
+        return True
+
+    # ----- outputs
+    def outputs(self):
+        fl = self.flight
+        out = fl.record()
+        x, y, z = fl.y[0:3]
+        t = self.t_s
+        lat_gc = math.atan2(z, math.hypot(x, y))
+        f = orbital.F_E
+        out["lat_deg"] = math.degrees(math.atan(math.tan(lat_gc) / (1.0 - f) ** 2))
+        lon = math.atan2(y, x) - orbital.OMEGA_E * t
+        out["lon_deg"] = math.degrees(math.atan2(math.sin(lon), math.cos(lon)))
+        out["pitch_deg"] = 90.0 - out["theta_from_vertical_deg"]
+        out["t_s"] = t
+        out["frame"] = self.frame
+        out["epoch"] = self.epoch
+        out["guidance_mode"] = fl.mode
+        out["alpha_cmd_deg"] = math.degrees(self.cmd.alpha_rad)
+        out["beta_cmd_deg"] = math.degrees(self.cmd.beta_rad)
+        out["bank_cmd_deg"] = math.degrees(self.cmd.bank_rad)
+        return out
+
+    def event(self, kind):
+        for e in self.events:
+            if e.kind == kind:
+                return e
+        return None
+
+    # ----- snapshots
+    def snapshot(self):
+        return copy.deepcopy((self.flight, self.frame, self.epoch, self.cmd, self.pending,
+                              self.events, self.ended, self.end_reason, self.last_command,
+                              self._n_flight_events))
+
+    def restore(self, snap, new_epoch=True):
+        (self.flight, self.frame, epoch, self.cmd, self.pending, self.events, self.ended,
+         self.end_reason, self.last_command, self._n_flight_events) = copy.deepcopy(snap)
+        self.epoch = self.epoch + 1 if new_epoch else epoch

@@ -1,0 +1,96 @@
+"""The frame-stepping boost core (sim_server/boost/simulation.py): events, guidance modes,
+snapshots (issue 8, "The boost flies in the real-time server like re-entry")."""
+import math
+
+import pytest
+
+from sim_server.boost import scenario as bs
+from sim_server.boost.simulation import BoostSimulation
+from sim_server.commands import PendingCommand
+
+DEG = math.pi / 180.0
+
+
+def _run_to(sim, t_s):
+    while sim.t_s < t_s - 1e-9 and sim.step_frame():
+        pass
+
+
+def test_frames_fly_the_same_bits_as_fast_time():
+    scn = bs.load("boost01")
+    sim = BoostSimulation(scn, frame_rate_hz=10.0)
+    assert sim.steps_per_frame == 10
+    while sim.step_frame():
+        pass
+    res = bs.run(scn)
+    assert sim.flight.res.state == res.state
+    assert sim.end_reason == "orbit"
+    kinds = [e.kind for e in sim.events]
+    for k in ("lift_off", "staging", "perigee_radius_reached", "cutoff", "orbit_achieved", "end"):
+        assert k in kinds
+    end = sim.events[-1].data
+    assert end["vgo_ft_s"] < 10.0 and abs(end["a_ft"] / 30.7e6 - 1.0) < 0.003
+    assert sim.frame == -(-round(res.t_cutoff / 0.01) // 10)
+
+
+def test_outputs_carry_unit_suffixed_fields():
+    sim = BoostSimulation(bs.load("boost01"))
+    _run_to(sim, 30.0)
+    out = sim.outputs()
+    for key in ("t_s", "alt_ft", "v_rel_ft_s", "theta_from_vertical_deg", "pitch_deg",
+                "alpha_deg", "qbar_psf", "mach", "thrust_lb", "weight_lb", "lat_deg", "lon_deg",
+                "guidance_mode", "frame", "epoch", "phase"):
+        assert key in out
+    assert out["guidance_mode"] == "auto" and out["phase"] == "gravity_turn"
+    assert 28.5 < out["lat_deg"] < 29.5 and -80.6 < out["lon_deg"] < -79.5
+    assert out["pitch_deg"] == pytest.approx(90.0 - out["theta_from_vertical_deg"])
+
+
+def test_manual_attitude_hold_tracks_alpha_command():
+    sim = BoostSimulation(bs.load("boost01"))
+    _run_to(sim, 100.0)
+    sim.apply_command("mode", mode="manual")
+    sim.apply_command("alpha", "set", 5.0 * DEG)
+    _run_to(sim, 110.0)
+    out = sim.outputs()
+    assert out["guidance_mode"] == "manual"
+    assert out["alpha_deg"] == pytest.approx(5.0, abs=0.2)
+    sim.apply_command("alpha", "ramp", 0.0, 1.0 * DEG)
+    _run_to(sim, 118.0)
+    assert sim.outputs()["alpha_deg"] == pytest.approx(0.0, abs=0.3)
+    assert any(e.kind == "guidance_mode" for e in sim.events)
+
+
+def test_abort_cuts_thrust_and_coasts_to_impact():
+    sim = BoostSimulation(bs.load("boost01"))
+    sim.schedule_command(sim.frame_at_or_after(10.0), PendingCommand("abort"))
+    _run_to(sim, 10.5)
+    out = sim.outputs()
+    assert out["thrust_lb"] == 0.0 and out["guidance_mode"] == "abort"
+    while sim.step_frame():
+        pass
+    assert sim.end_reason == "aborted"
+    assert any(e.kind == "ground_impact" for e in sim.events)
+    with pytest.raises(ValueError):
+        sim.apply_command("mode", mode="auto")
+
+
+def test_snapshot_restore_is_bit_identical_and_bad_mode_rejected():
+    sim = BoostSimulation(bs.load("boost02"))
+    _run_to(sim, 50.0)
+    snap = sim.snapshot()
+    _run_to(sim, 60.0)
+    a = sim.outputs()
+    sim.restore(snap)
+    assert sim.epoch == 1
+    _run_to(sim, 60.0)
+    b = sim.outputs()
+    a.pop("epoch"), b.pop("epoch")
+    assert a == b
+    with pytest.raises(ValueError, match="unknown boost guidance mode"):
+        sim.apply_command("mode", mode="gamma_hold")
+
+
+def test_infeasible_target_is_refused_before_launch():
+    with pytest.raises(bs.NotReachable, match="above the target inclination"):
+        BoostSimulation(bs.load("boost09"))
