@@ -95,7 +95,8 @@ STATE_FIELDS = {
 
 COMMAND_KINDS = ("alpha", "beta", "bank", "mode", "abort")
 COMMAND_OPS = ("set", "step", "ramp")
-GUIDANCE_MODES = ("manual", "gamma_hold")
+GUIDANCE_MODES = ("manual", "gamma_hold")          # re-entry
+BOOST_GUIDANCE_MODES = ("auto", "manual")           # boost: phase logic, or attitude hold
 COMMAND_FIELDS = {
     "v": ("int", "schema version (1)"),
     "id": ("str", "client's id for the command (<= 128 chars), echoed in the ack"),
@@ -104,7 +105,8 @@ COMMAND_FIELDS = {
     "op": ("str", " | ".join(COMMAND_OPS) + " (alpha, beta, bank)"),
     "value_deg": ("deg", "set: absolute; step: added; ramp: target"),
     "rate_deg_s": ("deg/s", "ramp rate, 0 < r <= 20"),
-    "mode": ("str", "for kind = mode: " + " | ".join(GUIDANCE_MODES)),
+    "mode": ("str", "for kind = mode: re-entry " + " | ".join(GUIDANCE_MODES)
+             + "; boost " + " | ".join(BOOST_GUIDANCE_MODES)),
     "at_frame": ("int", "optional: apply exactly at this frame (not in the past)"),
     "at_sim_time_s": ("s", "optional: apply at the first frame whose time is >= this"),
     "at_event": ("str", "optional: apply at the frame boundary after this event is detected, "

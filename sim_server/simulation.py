@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from sim_server import schema
 from sim_server.commands import AppliedCommand, CommandState, PendingCommand
 from sim_server.dynamics import initial, production, report12, rigid_body
 from sim_server.dynamics.rk4 import rk4_step
@@ -99,6 +100,8 @@ def steps_per_frame(scenario: Scenario) -> int:
 
 class Simulation:
     """A scenario being flown. Deterministic: the same inputs give the same bits."""
+
+    GUIDANCE_MODES = schema.GUIDANCE_MODES
 
     def __init__(self, scenario: Scenario):
         self.scenario = scenario

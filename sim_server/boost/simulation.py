@@ -20,6 +20,7 @@ from __future__ import annotations
 import copy
 import math
 
+from sim_server import schema
 from sim_server.boost import orbital
 from sim_server.boost.flight import MODES, BoostFlight
 from sim_server.commands import AppliedCommand, CommandState, PendingCommand
@@ -27,6 +28,8 @@ from sim_server.simulation import Event
 
 
 class BoostSimulation:
+    GUIDANCE_MODES = schema.BOOST_GUIDANCE_MODES   # abort is a command kind of its own
+
     def __init__(self, scn, frame_rate_hz=10.0):
         self.scenario = scn
         spf = 1.0 / (frame_rate_hz * scn.dt)

@@ -76,6 +76,9 @@ def serve(args) -> int:
     speed = _speed(args.speed)
     if args.resume:
         return _serve_resumed(args, speed)
+    from sim_server.cli.boost_run import is_boost
+    if is_boost(args.scenario):
+        return _serve_boost(args, speed)
     overrides = list(args.set)
     if args.rate is not None:
         if not (math.isfinite(args.rate) and 50.0 <= args.rate <= 100.0):
@@ -156,6 +159,41 @@ def _serve_resumed(args, speed) -> int:
     print(f"udoftt serve: resumed {args.resume} at t = {sim.t_s:g} s (frame {sim.frame}, epoch "
           f"{sim.epoch}) as sim id {srv.sim_id} on {', '.join(listen)}; session "
           f"{srv.session_path or '(not recorded)'}", flush=True)
+    return srv.serve_forever()
+
+
+def _serve_boost(args, speed) -> int:
+    """`udoftt serve boostNN`: Martinsen's boost in real time (auto guidance; a console can take
+    over with mode manual and alpha/beta/bank commands, or abort)."""
+    from sim_server.boost.scenario import BoostScenarioError
+    from sim_server.boost.serving import served_boost
+    from sim_server.bus import BusError
+    from sim_server.cli.errors import UserError
+    from sim_server.server.loop import Server, install_signal_handlers
+
+    if args.set:
+        raise UserError("--set: not available for boost scenarios in this build")
+    if args.rate is not None and not (math.isfinite(args.rate) and 50.0 <= args.rate <= 100.0):
+        raise UserError(f"--rate: expected 50..100 Hz, got {args.rate}")
+    try:
+        face, sim = served_boost(args.scenario, args.rate)
+    except (BoostScenarioError, ValueError) as e:
+        raise UserError(str(e)) from None
+    listen = args.listen or [schema.DEFAULT_ENDPOINT]
+    srv = Server(face, None, sim_id=args.id, speed=speed, listen=listen, connect=args.connect,
+                 sessions_dir=args.sessions_dir, state_rate_hz=args.state_rate,
+                 exit_at_end=args.exit_at_end, record=not args.no_record,
+                 start_paused=args.paused, sim=sim, stats_dump=args.stats_dump,
+                 header_extra={"vehicle": "martinsen_1968", "replayable": False})
+    try:
+        srv.open()
+    except BusError as e:
+        srv.close()
+        raise UserError(f"zenoh: {e}", 3) from None
+    install_signal_handlers(srv)
+    print(f"udoftt serve: {face.name} ({face.title}) as sim id {srv.sim_id} on "
+          f"{', '.join(listen)}, {srv.rate_hz:g} Hz, speed {srv._speed_value()}; "
+          f"session {srv.session_path or '(not recorded)'}", flush=True)
     return srv.serve_forever()
 
 

@@ -342,14 +342,19 @@ class Server:
             self._events_sent += 1
 
     def _check_limits(self, out: dict) -> None:
-        for kind, value, limit in (("limit_heating", out["heat_btu_ft2_s"], schema.HEATING_LIMIT_BTU_FT2_S),
-                                   ("limit_qbar", out["qbar_psf"], schema.QBAR_LIMIT_PSF),
-                                   ("limit_load_factor", out["load_factor_g"], schema.LOAD_FACTOR_LIMIT_G)):
+        for kind, value, limit in (("limit_heating", out.get("heat_btu_ft2_s"), schema.HEATING_LIMIT_BTU_FT2_S),
+                                   ("limit_qbar", out.get("qbar_psf"), schema.QBAR_LIMIT_PSF),
+                                   ("limit_load_factor", out.get("load_factor_g"), schema.LOAD_FACTOR_LIMIT_G)):
+            if value is None:             # not an output of this vehicle (boost: no heating)
+                continue
             above = value > limit
             if above != self._limits[kind]:
                 self._limits[kind] = above
                 self._emit_event(kind, {"above": above, "value": value, "limit": limit})
-        low = out["mach"] < self.scenario.vehicle.mach_floor
+        floor = getattr(self.scenario.vehicle, "mach_floor", None)
+        if floor is None:
+            return
+        low = out["mach"] < floor
         if low and not self._mach_low:
             self._emit_event("mach_floor", {"mach": out["mach"]})
         self._mach_low = low
@@ -365,6 +370,13 @@ class Server:
             if sim.ended:
                 self._count("commands_rejected")
                 self._reply(query, self._reject_ack(cmd.id, cmd.origin, "the scenario has ended"))
+                continue
+            modes = getattr(sim, "GUIDANCE_MODES", schema.GUIDANCE_MODES)
+            if cmd.kind == "mode" and cmd.mode not in modes:
+                self._count("commands_rejected")
+                self._reply(query, self._reject_ack(cmd.id, cmd.origin,
+                                                    f"mode.mode: this vehicle flies "
+                                                    f"{', '.join(modes)}, not {cmd.mode!r}"))
                 continue
             if cmd.at_event is not None:
                 self._schedule_on_event(cmd, query)

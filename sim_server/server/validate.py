@@ -154,8 +154,10 @@ def parse_command(buf) -> Command:
             raise Rejected(f"{kind}.{k}: not used by kind = {kind}")
     if kind == "mode":
         mode = d.get("mode")
-        if mode not in schema.GUIDANCE_MODES:
-            raise Rejected(f"mode.mode: expected one of {', '.join(schema.GUIDANCE_MODES)}, got {mode!r:.40}")
+        modes = schema.GUIDANCE_MODES + tuple(m for m in schema.BOOST_GUIDANCE_MODES
+                                              if m not in schema.GUIDANCE_MODES)
+        if mode not in modes:
+            raise Rejected(f"mode.mode: expected one of {', '.join(modes)}, got {mode!r:.40}")
         if d.get("op", "set") != "set":
             raise Rejected("mode.op: only set")
         return Command("mode", "set", 0.0, 0.0, mode, cid, origin, at_frame, at_t, at_event)

@@ -1,0 +1,55 @@
+"""What the real-time server needs to fly a boost: the scenario's face and the core.
+
+The server (sim_server/server/loop.py) reads a scenario's name, title, source text, model
+options, integration step and frame rate; `ServedBoost` gives a BoostScenario that face, and
+`BoostSimulation` is the stepping core with the same interface as the re-entry one.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from sim_server.boost.simulation import BoostSimulation
+from sim_server.scenario.model import Integration
+
+
+@dataclass(frozen=True)
+class BoostModelOptions:
+    """The model set of boost-model.md (sections 2-3), for `status` and session headers."""
+    formulation: str = "boost_6dof"
+    shape: str = "oblate_earth"
+    gravity: str = "j2_j6"
+    atmosphere: str = "ussa62_isothermal_180k"
+    rotation: bool = True
+
+
+@dataclass(frozen=True)
+class _NoGliderLimits:
+    mach_floor: float | None = None      # the hypersonic-glider Mach floor does not apply
+
+
+@dataclass(frozen=True)
+class ServedBoost:
+    name: str
+    title: str
+    source_text: str
+    source_path: str
+    integration: Integration
+    model: BoostModelOptions = field(default_factory=BoostModelOptions)
+    vehicle: _NoGliderLimits = field(default_factory=_NoGliderLimits)
+    commands: tuple = ()
+
+
+def served_boost(name_or_path: str, rate_hz: float | None = None):
+    """(scenario face, BoostSimulation) for `udoftt serve boostNN`; refused before launch when
+    no launch azimuth reaches the target (BoostScenarioError)."""
+    from sim_server.boost import scenario as bs
+    from sim_server.scenario.loader import resolve_scenario_path
+
+    scn = bs.load(name_or_path)
+    bs.check_feasible(scn)
+    rate = rate_hz or 1.0 / scn.dt
+    path = resolve_scenario_path(name_or_path)
+    face = ServedBoost(scn.name, f"boost to a = {scn.a_ft:,.0f} ft, e = {scn.e:g}, "
+                       f"i = {scn.inc_deg:g} deg from {scn.site}", path.read_text(), str(path),
+                       Integration(dt_s=scn.dt, frame_rate_hz=rate))
+    return face, BoostSimulation(scn, frame_rate_hz=rate)
