@@ -21,8 +21,9 @@ def add_parser(sub) -> None:
                        description="Fly Case III in a few minutes: a server, the scripted console "
                        "and the rerun panel (web viewer); save the session and the .rrd; print "
                        "the Table 5.1 summary.")
-    p.add_argument("--speed", default="20", metavar="X",
-                   help="speed factor (default 20: Case III's 2,146 s take under 2 minutes)")
+    p.add_argument("--speed", default="10", metavar="X",
+                   help="speed factor (default 10: Case III's 2,149 s take about 3.6 minutes; "
+                   "with the panel beside it, 20x already overloads two cores)")
     p.add_argument("--listen", default=schema.DEFAULT_ENDPOINT, metavar="EP")
     p.add_argument("--web-bind", default="127.0.0.1", metavar="ADDR",
                    help="address for the web viewer and rerun gRPC (default loopback)")
@@ -83,17 +84,27 @@ def run(args) -> int:
     procs.append(server)
     try:
         _wait_status(connect, sim_id, server)
+        time.sleep(0.5)
+        if server.poll() is not None:       # another server answered for it (port in use)
+            raise UserError(f"demo: the server could not start on {args.listen} (see above)", 3)
         if not args.no_panel:
             panel = subprocess.Popen(_udoftt("panel", "--connect", connect, "--id", sim_id,
                                              "--web", "--web-bind", args.web_bind, "--save", rrd))
             procs.append(panel)
             time.sleep(3.0)        # the panel subscribes before the flight starts
+            if panel.poll() is not None:
+                raise UserError("demo: the panel could not start (see above)", 3)
         console = subprocess.Popen(_udoftt("console", "--connect", connect, "--id", sim_id,
                                            "--script", script, "--origin", "demo-script",
                                            "--resume"))
         procs.append(console)
         server.wait()
-        console_rc = console.wait(30) if console.poll() is None else console.returncode
+        try:
+            console_rc = console.wait(30)
+        except subprocess.TimeoutExpired:
+            console.terminate()            # the flight is over; the console may stop
+            console.wait(10)
+            console_rc = 0
         time.sleep(2.0)            # let the panel log the last frames
     except KeyboardInterrupt:
         print("demo: interrupted", file=sys.stderr)
