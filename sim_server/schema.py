@@ -6,8 +6,6 @@ All payloads are msgpack maps carrying "v" (the schema version).
 """
 from __future__ import annotations
 
-from sim_server.scenario.model import EVENT_NAMES as _EVENT_NAMES
-
 SCHEMA_VERSION = 1
 KEY_PREFIX = "udoftt"
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
@@ -94,6 +92,7 @@ STATE_FIELDS = {
 }
 
 COMMAND_KINDS = ("alpha", "beta", "bank", "mode", "abort")
+EVENT_NAMES = ("first_altitude_minimum", "first_altitude_maximum")   # for at_event
 COMMAND_OPS = ("set", "step", "ramp")
 GUIDANCE_MODES = ("manual", "gamma_hold")          # re-entry
 BOOST_GUIDANCE_MODES = ("auto", "manual")           # boost: phase logic, or attitude hold
@@ -110,7 +109,7 @@ COMMAND_FIELDS = {
     "at_frame": ("int", "optional: apply exactly at this frame (not in the past)"),
     "at_sim_time_s": ("s", "optional: apply at the first frame whose time is >= this"),
     "at_event": ("str", "optional: apply at the frame boundary after this event is detected, "
-                        "as a scenario's at_event command: " + " or ".join(_EVENT_NAMES)
+                        "as a scenario's at_event command: " + " or ".join(EVENT_NAMES)
                  + " (not with at_frame or at_sim_time_s; rejected once the event happened)"),
 }
 COMMAND_RANGES_DEG = {"alpha": (-10.0, 50.0), "beta": (-20.0, 20.0), "bank": (-180.0, 180.0)}

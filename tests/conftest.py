@@ -20,3 +20,19 @@ def udoftt(*args, check=False, timeout=600, cwd=None, env=None):
 def seed_report():
     from sim_server.verify.seed import run_seed
     return run_seed()
+
+
+@pytest.fixture
+def server_factory(tmp_path):
+    """Real `udoftt serve` subprocesses on free loopback ports, stopped after the test."""
+    from server_harness import ServerProcess
+
+    made = []
+
+    def make(scenario, *args, sim_id="t"):
+        s = ServerProcess(scenario, tmp_path, *args, sim_id=sim_id)
+        made.append(s)
+        return s
+    yield make
+    for s in made:
+        s.stop()

@@ -25,19 +25,6 @@ SCRIPTS = os.path.join(REPO, "scenarios", "scripts")
 CASE3_SCRIPT = os.path.join(SCRIPTS, "case3.script")
 
 
-@pytest.fixture
-def server_factory(tmp_path):
-    made = []
-
-    def make(scenario, *args, sim_id="t"):
-        s = ServerProcess(scenario, tmp_path, *args, sim_id=sim_id)
-        made.append(s)
-        return s
-    yield make
-    for s in made:
-        s.stop()
-
-
 class ConsoleProcess:
     """`udoftt console ...` in a subprocess; its output lines collected by a thread."""
 

@@ -10,24 +10,11 @@ import msgpack
 import pytest
 
 from conftest import udoftt
-from server_harness import Collector, ServerProcess
+from server_harness import Collector
 from sim_server.session.format import NOT_COMPARED
 from sim_server.session.reader import read_session
 
 pytestmark = pytest.mark.slow
-
-
-@pytest.fixture
-def server_factory(tmp_path):
-    made = []
-
-    def make(scenario, *args, sim_id="t"):
-        s = ServerProcess(scenario, tmp_path, *args, sim_id=sim_id)
-        made.append(s)
-        return s
-    yield make
-    for s in made:
-        s.stop()
 
 
 def _consecutive(frames):

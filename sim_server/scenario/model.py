@@ -20,10 +20,8 @@ SIMPLIFICATIONS = (
     "s5_omega_e_equals_omega",    # Omega dropped from the angular equations only (S5)
     "s6_omega_bes_equals_omega",  # w_B/ES = w in the Euler rates and step 8 (S6)
 )
-COMMAND_KINDS = ("alpha", "beta", "bank", "mode", "abort")
-COMMAND_OPS = ("set", "step", "ramp")
-GUIDANCE_MODES = ("manual", "gamma_hold")
-EVENT_NAMES = ("first_altitude_minimum", "first_altitude_maximum")
+# the command vocabulary is the wire protocol's (one source: sim_server.schema)
+from sim_server.schema import COMMAND_KINDS, COMMAND_OPS, EVENT_NAMES, GUIDANCE_MODES  # noqa: E402,F401
 VEHICLE_KINDS = ("glider", "generic")
 INITIAL_FORMS = ("report", "nesc")
 # Model options the generic rigid body (sim_server.dynamics.rigid_body) can fly.

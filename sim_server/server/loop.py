@@ -269,13 +269,16 @@ class Server:
 
     def _after_frame(self) -> None:
         sim = self.sim
+        out = None
         if sim.frame % self.every == 0 or sim.ended:
-            self._publish_frame()
+            out = self._publish_frame()
         if self.writer is not None:
-            self.writer.after_frame(sim, self._state_extra())
+            # the outputs are the costly part of a frame: computed once for both
+            self.writer.after_frame(sim, self._state_extra(), out)
         self._publish_core_events()
 
-    def _publish_frame(self, force: bool = False) -> None:
+    def _publish_frame(self, force: bool = False) -> dict:
+        """Publish the state of this frame boundary; returns its outputs (not modified)."""
         sim = self.sim
         out = sim.outputs()
         self._check_limits(out)
@@ -285,6 +288,7 @@ class Server:
                "last_command": sim.last_command}
         self.pub_state.put(msgpack.packb(_plain(msg), use_bin_type=True))
         self._publish_status(out)
+        return out
 
     def _publish_status(self, out: dict | None = None) -> None:
         sim = self.sim

@@ -12,7 +12,6 @@ from dataclasses import dataclass
 import msgpack
 
 from sim_server import schema
-from sim_server.scenario.model import EVENT_NAMES
 
 _LIMITS = dict(max_str_len=1024, max_bin_len=0, max_array_len=64, max_map_len=32, max_ext_len=0)
 _ID_RE = re.compile(r"^[A-Za-z0-9_.:@/+-]{0,128}$")
@@ -116,8 +115,8 @@ def parse_command(buf) -> Command:
         raise Rejected(f"{kind}: give at most one of at_frame, at_sim_time_s, at_event")
     if "at_event" in d:
         at_event = d["at_event"]
-        if at_event not in EVENT_NAMES:
-            raise Rejected(f"{kind}.at_event: expected one of {', '.join(EVENT_NAMES)}, "
+        if at_event not in schema.EVENT_NAMES:
+            raise Rejected(f"{kind}.at_event: expected one of {', '.join(schema.EVENT_NAMES)}, "
                            f"got {at_event!r:.40}")
     if "at_frame" in d:
         f = d["at_frame"]

@@ -70,12 +70,13 @@ class SessionWriter:
         os.fsync(self._fh.fileno())
         self._last_flush = time.monotonic()
 
-    def write_state(self, sim, extra: dict | None = None) -> None:
+    def write_state(self, sim, extra: dict | None = None, out: dict | None = None) -> None:
+        """`out`: this frame's sim.outputs() when the driver already has them."""
         key = (sim.epoch, sim.frame)
         if key == self._last_state_key:
             return
         self._last_state_key = key
-        rec = {"type": "state", **_plain(sim.outputs())}
+        rec = {"type": "state", **_plain(sim.outputs() if out is None else out)}
         rec["run_state"] = "ended" if sim.ended else rec.get("run_state", "running")
         if extra:
             rec.update(extra)
@@ -85,7 +86,7 @@ class SessionWriter:
         self.write({"type": "control", "action": action, "frame": frame, "epoch": epoch,
                     "data": _plain(data or {})})
 
-    def after_frame(self, sim, extra: dict | None = None) -> None:
+    def after_frame(self, sim, extra: dict | None = None, out: dict | None = None) -> None:
         """Record what the frame produced: applied commands, events, and the state at its rate."""
         applied = sim.applied
         while self._n_commands < len(applied):
@@ -100,7 +101,7 @@ class SessionWriter:
             self.write({"type": "event", "epoch": sim.epoch, **_plain(e.to_record())})
             self._n_events += 1
         if sim.frame % self.state_every_frames == 0 or sim.ended:
-            self.write_state(sim, extra)
+            self.write_state(sim, extra, out)
         if time.monotonic() - self._last_flush >= self.flush_every_s:
             self.flush()
 
