@@ -9,6 +9,9 @@ from __future__ import annotations
 SCHEMA_VERSION = 1
 KEY_PREFIX = "udoftt"
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+# the `vehicle` of a status and a session header: which stepping core flies it
+VEHICLE_GLIDER = "navtradevcen_1962"       # re-entry glider (reentry-model.md)
+VEHICLE_BOOST = "martinsen_1968"           # boost to orbit (boost-model.md)
 
 # key expression suffix -> (direction, content)
 KEYS = {
@@ -89,6 +92,29 @@ STATE_FIELDS = {
     "bank_cmd_deg": ("deg", "bank command in force"),
     "last_command": ("map|nil", "the last command applied: id, origin, frame, kind"),
     "range_nmi": ("n.mi.", "great-circle range flown from the start"),
+}
+
+# what a boost's state frame carries besides the shared fields above (t_s, frame, epoch,
+# alt_ft, lat_deg (geodetic), lon_deg, v_*, gamma_deg, mach, qbar_psf, alpha_deg, the Euler
+# angles, quat_body_from_ned, pos_eci_ft, the commands and guidance_mode)
+BOOST_STATE_FIELDS = {
+    "r_ft": ("ft", "geocentric radius"),
+    "thrust_lb": ("lbf", "thrust"), "weight_lb": ("lbf", "weight (mass * g0)"),
+    "stage": ("int", "burning stage, 1..3"),
+    "phase": ("str", "vertical_rise | tilt | gravity_turn | vgo_steering | cutoff"),
+    "theta_from_vertical_deg": ("deg", "thrust axis from the geocentric vertical"),
+    "gamma_from_vertical_deg": ("deg", "relative wind from the geocentric vertical"),
+    "alpha_total_deg": ("deg", "total angle of attack"),
+    "vgo_ft_s": ("ft/s", "|V_go|, velocity to be gained (0 before the perigee radius)"),
+    "delta_theta_deg": ("deg", "pitch nozzle deflection"),
+    "delta_psi_deg": ("deg", "yaw nozzle deflection"),
+    "delta_phi_deg": ("deg", "roll nozzle deflection"),
+    "vel_eci_ft_s": ("ft/s[3]", "inertial velocity"),
+    "orbit_a_ft": ("ft", "osculating semimajor axis (Appendix I)"),
+    "orbit_e": ("-", "osculating eccentricity"),
+    "orbit_i_deg": ("deg", "osculating inclination"),
+    "perigee_alt_ft": ("ft", "osculating perigee radius - equatorial radius"),
+    "apogee_alt_ft": ("ft", "osculating apogee radius - equatorial radius"),
 }
 
 COMMAND_KINDS = ("alpha", "beta", "bank", "mode", "abort")
@@ -173,7 +199,8 @@ EVENT_FIELDS = {"v": ("int", "schema version"), "kind": ("str", "EVENT_KINDS"),
                 "data": ("map", "kind-specific")}
 STATUS_FIELDS = {
     "v": ("int", "schema version"), "sim_id": ("str", ""), "scenario": ("str", ""),
-    "title": ("str", ""), "model_options": ("map", "the scenario's model options"),
+    "title": ("str", ""), "vehicle": ("str", f"{VEHICLE_GLIDER} (re-entry) or {VEHICLE_BOOST} (boost)"),
+    "model_options": ("map", "the scenario's model options"),
     "t_s": ("s", "sim time"), "frame": ("int", ""), "epoch": ("int", ""),
     "speed": ("x or 'max'", ""), "run_state": ("str", "running | paused | ended"),
     "rate_hz": ("Hz", "frame rate"), "dt_s": ("s", "integration step"),
@@ -203,6 +230,9 @@ def protocol_markdown() -> str:
            "| key | direction | content |", "|---|---|---|"]
     out += [f"| `{KEY_PREFIX}/<sim-id>/{k}` | {d} | {c} |" for k, (d, c) in KEYS.items()]
     out += ["", "## State frame (`state`)", ""] + table(STATE_FIELDS)
+    out += ["", "### Boost state frame", "", "A boost (status `vehicle` = "
+            f"`{VEHICLE_BOOST}`) has no heating, aerodynamic-coefficient or body-rate fields; "
+            "it adds:", ""] + table(BOOST_STATE_FIELDS)
     out += ["", "## Command (`cmd`)", "",
             f"Payload at most {MAX_PAYLOAD_BYTES} bytes. Ranges: "
             + ", ".join(f"{k} {a:g}..{b:g} deg" for k, (a, b) in COMMAND_RANGES_DEG.items())

@@ -43,7 +43,20 @@ def test_outputs_carry_unit_suffixed_fields():
         assert key in out
     assert out["guidance_mode"] == "auto" and out["phase"] == "gravity_turn"
     assert 28.5 < out["lat_deg"] < 29.5 and -80.6 < out["lon_deg"] < -79.5
-    assert out["pitch_deg"] == pytest.approx(90.0 - out["theta_from_vertical_deg"])
+    # Euler pitch is from the geodetic horizontal, theta from the geocentric vertical: at
+    # 28.5 deg latitude the two verticals differ by 0.19 deg
+    assert abs(out["pitch_deg"] - (90.0 - out["theta_from_vertical_deg"])) < 0.25
+    assert out["roll_deg"] == pytest.approx(0.0, abs=1.0)
+    # heading of the thrust axis near the launch azimuth; velocity in NED agrees with V rel
+    assert 35.0 < out["heading_deg"] < 45.0
+    vn, ve, vd = out["v_north_ft_s"], out["v_east_ft_s"], out["v_down_ft_s"]
+    assert math.sqrt(vn * vn + ve * ve + vd * vd) == pytest.approx(out["v_rel_ft_s"], rel=1e-12)
+    assert -vd / out["v_rel_ft_s"] == pytest.approx(math.sin(math.radians(out["gamma_deg"])),
+                                                   abs=0.004)
+    q = out["quat_body_from_ned"]
+    assert sum(c * c for c in q) == pytest.approx(1.0, abs=1e-12)
+    # still suborbital: the osculating perigee is deep inside the earth
+    assert out["perigee_alt_ft"] < -1e7 and out["orbit_e"] < 1.0
 
 
 def test_manual_attitude_hold_tracks_alpha_command():

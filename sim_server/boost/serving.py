@@ -37,19 +37,37 @@ class ServedBoost:
     model: BoostModelOptions = field(default_factory=BoostModelOptions)
     vehicle: _NoGliderLimits = field(default_factory=_NoGliderLimits)
     commands: tuple = ()
+    doc: dict | None = None              # the parsed scenario file (session headers carry it)
+
+
+def boost_from_document(doc: dict, source_text: str, source_path: str,
+                        rate_hz: float | None = None, origin: str | None = None):
+    """(scenario face, BoostScenario) from a parsed boost scenario document; raises
+    BoostScenarioError on bad input and NotReachable for a target no azimuth reaches."""
+    from sim_server.boost import scenario as bs
+
+    scn = bs.from_dict(doc, origin or source_path)
+    bs.check_feasible(scn)
+    rate = rate_hz or 1.0 / scn.dt
+    face = ServedBoost(scn.name, f"boost to a = {scn.a_ft:,.0f} ft, e = {scn.e:g}, "
+                       f"i = {scn.inc_deg:g} deg from {scn.site}", source_text, source_path,
+                       Integration(dt_s=scn.dt, frame_rate_hz=rate), doc=doc)
+    return face, scn
 
 
 def served_boost(name_or_path: str, rate_hz: float | None = None):
     """(scenario face, BoostSimulation) for `udoftt serve boostNN`; refused before launch when
     no launch azimuth reaches the target (BoostScenarioError)."""
-    from sim_server.boost import scenario as bs
+    import tomllib
+
+    from sim_server.boost.scenario import BoostScenarioError
     from sim_server.scenario.loader import resolve_scenario_path
 
-    scn = bs.load(name_or_path)
-    bs.check_feasible(scn)
-    rate = rate_hz or 1.0 / scn.dt
     path = resolve_scenario_path(name_or_path)
-    face = ServedBoost(scn.name, f"boost to a = {scn.a_ft:,.0f} ft, e = {scn.e:g}, "
-                       f"i = {scn.inc_deg:g} deg from {scn.site}", path.read_text(), str(path),
-                       Integration(dt_s=scn.dt, frame_rate_hz=rate))
-    return face, BoostSimulation(scn, frame_rate_hz=rate)
+    text = path.read_text()
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise BoostScenarioError(f"{path}: {e}") from None
+    face, scn = boost_from_document(doc, text, str(path), rate_hz, origin=str(name_or_path))
+    return face, BoostSimulation(scn, frame_rate_hz=face.integration.frame_rate_hz)

@@ -23,6 +23,7 @@ import math
 from sim_server import schema
 from sim_server.boost import orbital
 from sim_server.boost.flight import MODES, BoostFlight
+from sim_server.boost.local_frame import attitude_outputs, osculating_outputs
 from sim_server.commands import AppliedCommand, CommandState, PendingCommand
 from sim_server.simulation import Event
 
@@ -159,7 +160,12 @@ class BoostSimulation:
         out["lat_deg"] = math.degrees(math.atan(math.tan(lat_gc) / (1.0 - f) ** 2))
         lon = math.atan2(y, x) - orbital.OMEGA_E * t
         out["lon_deg"] = math.degrees(math.atan2(math.sin(lon), math.cos(lon)))
-        out["pitch_deg"] = 90.0 - out["theta_from_vertical_deg"]
+        v_rel = (fl.y[3] + orbital.OMEGA_E * y, fl.y[4] - orbital.OMEGA_E * x, fl.y[5])
+        out.update(attitude_outputs(fl.y, math.radians(out["lat_deg"]), v_rel))
+        out.update(osculating_outputs(fl.y))
+        out["gamma_deg"] = 90.0 - out["gamma_from_vertical_deg"]
+        out["pos_eci_ft"] = list(fl.y[0:3])
+        out["vel_eci_ft_s"] = list(fl.y[3:6])
         out["t_s"] = t
         out["frame"] = self.frame
         out["epoch"] = self.epoch

@@ -180,11 +180,11 @@ def _serve_boost(args, speed) -> int:
     except (BoostScenarioError, ValueError) as e:
         raise UserError(str(e)) from None
     listen = args.listen or [schema.DEFAULT_ENDPOINT]
-    srv = Server(face, None, sim_id=args.id, speed=speed, listen=listen, connect=args.connect,
+    srv = Server(face, face.doc, sim_id=args.id, speed=speed, listen=listen, connect=args.connect,
                  sessions_dir=args.sessions_dir, state_rate_hz=args.state_rate,
                  exit_at_end=args.exit_at_end, record=not args.no_record,
                  start_paused=args.paused, sim=sim, stats_dump=args.stats_dump,
-                 header_extra={"vehicle": "martinsen_1968", "replayable": False})
+                 header_extra={"vehicle": schema.VEHICLE_BOOST})
     try:
         srv.open()
     except BusError as e:

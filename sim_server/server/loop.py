@@ -70,6 +70,7 @@ class Server:
         self.pacer = Pacer(self.rate_hz, speed)
         self.listen, self.connect = tuple(listen), tuple(connect)
         self.exit_at_end = exit_at_end
+        self.vehicle = (header_extra or {}).get("vehicle", schema.VEHICLE_GLIDER)
         self.log = log
         self.run_state = "paused" if start_paused else "running"
         self._stop = threading.Event()
@@ -294,7 +295,7 @@ class Server:
         sim = self.sim
         self._status = {
             "v": schema.SCHEMA_VERSION, "sim_id": self.sim_id, "scenario": self.scenario.name,
-            "title": self.scenario.title, "model_options": _plain(asdict(self.scenario.model)),
+            "title": self.scenario.title, "vehicle": self.vehicle, "model_options": _plain(asdict(self.scenario.model)),
             "t_s": sim.t_s, "frame": sim.frame, "epoch": sim.epoch, "speed": self._speed_value(),
             "run_state": self.run_state, "rate_hz": self.rate_hz,
             "dt_s": self.scenario.integration.dt_s, "every": self.every,
