@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+from sim_server import schema
+from sim_server.boost.serving import BoostModelOptions
 from sim_server.commands import PendingCommand
 from sim_server.scenario.loader import scenario_from_dict
 from sim_server.session.format import NOT_COMPARED, SessionError
@@ -37,6 +39,7 @@ class ReplayResult:
     mismatch: Mismatch | None
     scenario: object
     end_reason: str
+    core_scenario: object = None      # what the core was built from (a boost: BoostScenario)
 
 
 def _apply_overrides(doc: dict, overrides) -> dict:
@@ -63,12 +66,38 @@ def _apply_overrides(doc: dict, overrides) -> dict:
     return doc
 
 
-def scenario_of(session: Session, overrides=()):
+def is_boost_session(session: Session) -> bool:
+    return session.header.get("vehicle") == schema.VEHICLE_BOOST
+
+
+def scenario_and_core(session: Session, overrides=()):
+    """(scenario, a fresh stepping core) rebuilt from a session's header: the re-entry
+    Simulation, or for a boost (header vehicle martinsen_1968) the BoostSimulation at the
+    recorded frame rate. The scenario is what the server was given: for a boost, its face
+    (sim_server.boost.serving.ServedBoost)."""
     doc = session.header.get("scenario_doc")
     if not isinstance(doc, dict):
         raise SessionError(f"{session.path}: the header carries no scenario document")
-    return scenario_from_dict(_apply_overrides(doc, overrides), session.path,
-                              source_text=session.header.get("scenario_text") or "")
+    doc = _apply_overrides(doc, overrides)
+    text = session.header.get("scenario_text") or ""
+    if is_boost_session(session):
+        from sim_server.boost.scenario import BoostScenarioError
+        from sim_server.boost.serving import boost_from_document
+        from sim_server.boost.simulation import BoostSimulation
+
+        try:
+            face, scn = boost_from_document(doc, text, session.header.get("scenario_path") or "",
+                                            session.header.get("frame_rate_hz"),
+                                            origin=f"{session.path}: recorded scenario")
+            return face, BoostSimulation(scn, frame_rate_hz=face.integration.frame_rate_hz)
+        except (BoostScenarioError, ValueError) as e:
+            raise SessionError(str(e)) from None
+    sc = scenario_from_dict(doc, session.path, source_text=text)
+    return sc, Simulation(sc)
+
+
+def scenario_of(session: Session, overrides=()):
+    return scenario_and_core(session, overrides)[0]
 
 
 def _equal(a, b, tol: float) -> bool:
@@ -88,20 +117,37 @@ class Refly:
 
     def __init__(self, session: Session, overrides=()):
         self.session = session
-        self.scenario = scenario_of(session, overrides)
-        self.sim = Simulation(self.scenario)
+        self.scenario, self.sim = scenario_and_core(session, overrides)
+        self.snapshots: dict = {}
         start = session.header.get("start_snapshot")
         if start is not None:          # a rewound session starts from its parent's state
             self.sim.restore(snapshot_from_record(start), new_epoch=False)
-        self.snapshots: dict = {}
+        prefix = session.header.get("start_replay")
+        if prefix is not None:         # ... or re-flies its parent's commands up to the resume
+            self._replay_prefix(prefix)
 
-    def advance_to(self, epoch: int, frame: int) -> bool:
+    def _replay_prefix(self, prefix: dict) -> None:
+        for rec in prefix.get("records", ()):
+            self.apply(rec)
+        epoch, frame = prefix.get("epoch", 0), prefix.get("frame", 0)
+        if not self.advance_to(epoch, frame):
+            raise SessionError(f"{self.session.path}: the parent's flight up to epoch {epoch} "
+                               f"frame {frame} cannot be re-flown (now {self.sim.epoch}/"
+                               f"{self.sim.frame})")
+        self.snapshots.clear()        # the parent's snapshots are not this session's
+
+    def advance_to(self, epoch: int, frame: int, ended: bool = False) -> bool:
+        """Step to (epoch, frame). `ended`: the recording says the flight ended at that frame;
+        a boost's cut-off test runs at the start of a step, so the server's last step_frame
+        ended the flight without advancing the frame: do the same."""
         sim = self.sim
         if epoch != sim.epoch:
             return False
         while sim.frame < frame:
             if not sim.step_frame():
                 break
+        if ended and sim.frame == frame and not sim.ended:
+            sim.step_frame()
         return sim.frame == frame
 
     def apply(self, rec: dict) -> None:
@@ -143,6 +189,8 @@ def verify(session: Session, tolerance: float = 0.0, overrides=(), progress=None
     compared = 0
     states = [x for x in session.records if x.get("type") == "state"]
     n_states = len(states)
+    end_frames = {(x.get("epoch", 0), x.get("frame")) for x in session.records
+                  if x.get("type") == "event" and x.get("kind") == "end"}
     for rec in session.records:
         t = rec.get("type")
         if t in ("command", "control"):
@@ -151,11 +199,12 @@ def verify(session: Session, tolerance: float = 0.0, overrides=(), progress=None
         if t != "state":
             continue
         ep, fr = rec.get("epoch", 0), rec.get("frame", 0)
-        if not r.advance_to(ep, fr):
+        ended = rec.get("run_state") == "ended" or (ep, fr) in end_frames
+        if not r.advance_to(ep, fr, ended=ended):
             return ReplayResult(compared, Mismatch(ep, fr, rec.get("t_s", float("nan")), [],
                                 f"the re-flown session is at epoch {sim.epoch} frame {sim.frame} "
                                 f"({sim.end_reason or 'running'}); the recording has this frame"),
-                                r.scenario, sim.end_reason)
+                                r.scenario, sim.end_reason, sim.scenario)
         ours = r.state_now()
         diffs = []
         for k, v in rec.items():
@@ -172,13 +221,14 @@ def verify(session: Session, tolerance: float = 0.0, overrides=(), progress=None
             progress(compared, n_states)
         if diffs:
             return ReplayResult(compared, Mismatch(ep, fr, rec.get("t_s", float("nan")), diffs),
-                                r.scenario, sim.end_reason)
-    return ReplayResult(compared, None, r.scenario, sim.end_reason)
+                                r.scenario, sim.end_reason, sim.scenario)
+    return ReplayResult(compared, None, r.scenario, sim.end_reason, sim.scenario)
 
 
-def refly_until(session: Session, t_s: float) -> Simulation:
+def refly_until(session: Session, t_s: float, applied: list | None = None):
     """The core as it was at the first frame >= t_s of the recording's last epoch (rewind):
-    every command and control recorded before that point is applied, nothing after it."""
+    every command and control recorded before that point is applied, nothing after it.
+    `applied` (a list) receives those records, for a header that re-flies them."""
     r = Refly(session)
     sim = r.sim
     target = sim.frame_at_or_after(t_s)
@@ -189,6 +239,8 @@ def refly_until(session: Session, t_s: float) -> Simulation:
         if rec.get("epoch", 0) == last_epoch and rec.get("frame", 0) >= target:
             break
         r.apply(rec)
+        if applied is not None:
+            applied.append(rec)
     if sim.epoch != last_epoch or sim.frame > target:
         raise SessionError(f"{session.path}: sim time {t_s:g} s is not in the recording's last "
                            f"epoch (now epoch {sim.epoch} frame {sim.frame})")
@@ -211,5 +263,8 @@ def describe_mismatch(res: ReplayResult, path: str) -> list[str]:
     if len(m.fields) > 12:
         lines.append(f"  ... and {len(m.fields) - 12} more fields")
     opts = asdict(res.scenario.model)
+    if isinstance(res.scenario.model, BoostModelOptions):
+        opts |= {k: v for k, v in asdict(res.core_scenario).items()
+                 if k in ("wn", "zeta", "wn_roll", "zeta_roll", "tilt_deg", "dt")}
     lines.append("  model options: " + ", ".join(f"{k}={v}" for k, v in opts.items() if k != "wind"))
     return lines

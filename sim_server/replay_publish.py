@@ -71,6 +71,8 @@ def publish(session, args) -> int:
     def status():
         s = states[min(st["i"], len(states) - 1)]
         return {"v": 1, "sim_id": sim_id, "scenario": header.get("scenario_name"), "replay": True,
+                "vehicle": header.get("vehicle", schema.VEHICLE_GLIDER),
+                "model_options": header.get("model_options") or {},
                 "session_file": session.path, "t_s": s.get("t_s"), "frame": s.get("frame"),
                 "epoch": s.get("epoch"), "speed": st["speed"],
                 "run_state": ("paused" if st["paused"] else

@@ -43,7 +43,7 @@ def test_auto_guidance_to_orbit_through_the_server(make):
     s = read_session(str(srv.session_files()[0]))
     assert s.trailer["end_reason"] == "orbit"
     p = udoftt("replay", str(srv.session_files()[0]), "--verify")
-    assert p.returncode == 3 and "not available" in p.stderr
+    assert p.returncode == 0 and "re-flown exactly (scenario boost01, 0 commands)" in p.stdout
 
 
 def test_console_takes_over_and_aborts(make):

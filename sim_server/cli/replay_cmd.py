@@ -38,9 +38,10 @@ def run(args) -> int:
         session = read_session(args.file)
     except SessionError as e:
         raise UserError(str(e)) from None
-    if session.header.get("replayable") is False:
-        raise UserError(f"{args.file}: a {session.header.get('vehicle', 'boost')} session; "
-                        "replaying boost sessions is not available in this build", 3)
+    if session.header.get("replayable") is False:    # written by a build before boost replay
+        raise UserError(f"{args.file}: recorded by udoftt {session.header.get('software_version')}"
+                        ", which marked its boost sessions as not replayable; fly it again with "
+                        "this build", 3)
     if session.torn_bytes:
         print(f"{args.file}: torn last record ({session.torn_bytes} bytes) ignored", file=sys.stderr)
     status = 0

@@ -122,7 +122,7 @@ def _serve_resumed(args, speed) -> int:
     """`serve --resume FILE --at T`: the instructor's back-up-and-try-again."""
     from sim_server.bus import BusError
     from sim_server.cli.errors import UserError
-    from sim_server.replay import refly_until, scenario_of
+    from sim_server.replay import is_boost_session, refly_until, scenario_of
     from sim_server.scenario.loader import ScenarioError
     from sim_server.server.loop import Server, install_signal_handlers
     from sim_server.session.format import SessionError
@@ -138,17 +138,24 @@ def _serve_resumed(args, speed) -> int:
                             f"{parent.header.get('scenario_name')!r}, not {args.scenario!r} "
                             "(give its name or -)")
         scenario = scenario_of(parent)
-        sim = refly_until(parent, args.at)
+        applied: list = []
+        sim = refly_until(parent, args.at, applied)
     except (SessionError, ScenarioError) as e:
         raise UserError(str(e)) from None
+    if is_boost_session(parent):
+        # the boost core's state is objects, not a flat record: the new session re-flies the
+        # parent's commands up to this frame instead (same result, bit for bit)
+        start = {"vehicle": schema.VEHICLE_BOOST,
+                 "start_replay": {"records": applied, "epoch": sim.epoch, "frame": sim.frame}}
+    else:
+        start = {"start_snapshot": snapshot_to_record(sim.snapshot())}
     listen = args.listen or [schema.DEFAULT_ENDPOINT]
     sim_id = args.id or parent.header.get("sim_id") or scenario.name
     srv = Server(scenario, parent.header.get("scenario_doc"), sim_id=sim_id, speed=speed,
                  listen=listen, connect=args.connect, sessions_dir=args.sessions_dir,
                  state_rate_hz=args.state_rate, exit_at_end=args.exit_at_end,
                  record=not args.no_record, start_paused=args.paused, parent=args.resume,
-                 sim=sim, header_extra={"start_snapshot": snapshot_to_record(sim.snapshot()),
-                                        "resume_at_s": args.at},
+                 sim=sim, header_extra={**start, "resume_at_s": args.at},
                  stats_dump=args.stats_dump)
     try:
         srv.open()

@@ -104,7 +104,7 @@ class Server:
                                                doc=doc, sim_id=self.sim_id,
                                                state_rate_hz=state_rate_hz, parent=parent,
                                                extra=header_extra)
-            if sim is not None:
+            if parent is not None:
                 # a resumed core's history is in the parent's file, not this one
                 self.writer.sync_after_reset(self.sim)
         self._update_every()

@@ -77,9 +77,10 @@ class SessionWriter:
             return
         self._last_state_key = key
         rec = {"type": "state", **_plain(sim.outputs() if out is None else out)}
-        rec["run_state"] = "ended" if sim.ended else rec.get("run_state", "running")
         if extra:
             rec.update(extra)
+        # the driver's run_state is from before this frame's step; the core knows if it ended
+        rec["run_state"] = "ended" if sim.ended else rec.get("run_state", "running")
         self.write(rec)
 
     def write_control(self, action: str, frame: int, epoch: int, data: dict | None = None) -> None:

@@ -96,7 +96,31 @@ def with_rejections(tmp):
     _finish(srv, "with_rejections")
 
 
+def boost_takeover(tmp):
+    """Martinsen's trajectory 1 with a console takeover in the second stage: manual attitude
+    hold from 60 s (alpha set, a bank ramp, alpha ramped back), auto guidance again from 95 s,
+    then to orbit. Stepped while paused, so every command lands on a known frame; 2 states/s."""
+    srv = ServerProcess("boost01", tmp, "--paused", "--exit-at-end", "--state-rate", "2",
+                        sim_id="golden-boost")
+    seq = [(6000, "mode", dict(mode="manual"), "instructor"),
+           (6000, "alpha", dict(op="set", value_deg=2.0), "pilot"),
+           (7000, "bank", dict(op="ramp", value_deg=10.0, rate_deg_s=2.0), "pilot"),
+           (8000, "alpha", dict(op="ramp", value_deg=0.0, rate_deg_s=1.0), "pilot"),
+           (9500, "mode", dict(mode="auto"), "instructor")]
+    for i, (frame, kind, extra, origin) in enumerate(seq):
+        now = srv.get("status")[0]["frame"]
+        if frame > now:
+            assert srv.control("step", n=frame - now)["frame"] == frame
+        ack = srv.command(id=f"boost-{i}", origin=origin, kind=kind, **extra)
+        assert ack["accepted"] and ack["frame"] == frame, ack
+    srv.control("resume")
+    _finish(srv, "boost_takeover")
+
+
 if __name__ == "__main__":
-    for fn in (scripted_case3, keyboard_mixed, paused_resumed, with_rejections):
+    only = set(sys.argv[1:])
+    for fn in (scripted_case3, keyboard_mixed, paused_resumed, with_rejections, boost_takeover):
+        if only and fn.__name__ not in only:
+            continue
         tmp = pathlib.Path(tempfile.mkdtemp())
         fn(tmp)
