@@ -163,3 +163,35 @@ def adi_dynamic(pitch_deg: float, bank_deg: float, heading_deg: float):
         "tape_ticks": np.array(tape_ticks, float).reshape(-1, 2, 2),
         "tape_labels": (np.array(tape_pts, float).reshape(-1, 2), tape_txt),
     }
+
+
+def rocket_mesh(segments: int = 16):
+    """A slim launch vehicle along body +x (nose), feet-ish units like the glider: a cylinder
+    of radius 0.35 from x = -4 to 2.4, a nose cone to x = 4, and four tail fins (in the body
+    y and z planes, so roll shows)."""
+    th = np.linspace(0.0, 2.0 * math.pi, segments, endpoint=False)
+    rad, x_tail, x_shoulder, x_nose = 0.35, -4.0, 2.4, 4.0
+    ring = np.column_stack([np.cos(th), np.sin(th)]) * rad
+    tail = np.column_stack([np.full(segments, x_tail), ring])
+    shoulder = np.column_stack([np.full(segments, x_shoulder), ring])
+    v = [tail, shoulder, [[x_nose, 0.0, 0.0]], [[x_tail, 0.0, 0.0]]]
+    n = segments
+    nose, base = 2 * n, 2 * n + 1
+    tri = []
+    for i in range(n):
+        j = (i + 1) % n
+        tri += [[i, j, n + j], [i, n + j, n + i],      # body
+                [n + i, n + j, nose],                 # cone
+                [base, j, i]]                         # base plate
+    col = [[225, 225, 230]] * n + [[225, 225, 230]] * n + [[220, 40, 40], [90, 90, 90]]
+    # fins: a triangle per side, root on the body from x = -4 to -2.6, tip out 0.9
+    fins = []
+    for d in ([0.0, 1.0], [0.0, -1.0], [1.0, 0.0], [-1.0, 0.0]):
+        d = np.array(d)
+        k = sum(len(p) for p in v) + len(fins) * 3
+        fins.append([[x_tail, *(d * rad)], [x_tail + 1.4, *(d * rad)],
+                     [x_tail, *(d * (rad + 0.9))]])
+        tri += [[k, k + 1, k + 2], [k, k + 2, k + 1]]          # both faces
+        col += [[70, 90, 200]] * 3
+    verts = np.vstack([np.vstack([np.asarray(p, float) for p in v]), np.vstack(fins)])
+    return verts, np.array(tri), np.array(col, dtype=np.uint8)

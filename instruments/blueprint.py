@@ -117,3 +117,83 @@ def blueprint() -> rrb.Blueprint:
             column_shares=[1.25, 1.1, 1.0]),
         rrb.TimePanel(timeline=TIMELINE, state="collapsed"),
         collapse_panels=True)
+
+
+# ----- the boost panel (instruments.boost_panel) ----------------------------------------------
+# altitude-velocity display (Spatial2D: x = V/1000 ft/s, y = -h / ft-per-unit of the scenario's
+# boost_views.AVGeometry, since 2-D views point y down)
+AV = "av"
+AV_AXES = "av/axes"                  # static: axes, ticks, labels, legend
+AV_GUIDES = "av/guides"              # static: + "/perigee", "/circular", "/target"
+AV_FLOWN = "av/flown"                # inertial speed, one segment per display tick
+AV_FLOWN_REL = "av/flown_rel"        # earth-relative speed, likewise
+AV_CURRENT = "av/current"
+AV_MARKERS = "av/markers"            # staging / perigee-radius points, at their time
+
+# ground track (map view, lat/lon)
+GT = "groundtrack"
+GT_GRATICULE = "groundtrack/graticule"    # static
+GT_SITE = "groundtrack/site"              # static
+GT_TRACK = "groundtrack/track"            # one segment per display tick
+GT_CURRENT = "groundtrack/current"
+GT_PREDICTED = "groundtrack/predicted"    # coast track of the osculating orbit
+GT_IMPACT = "groundtrack/impact"          # where that coast meets the earth
+GT_ORBIT = "groundtrack/orbit"            # after orbit_achieved: one period of the orbit
+
+BOOST_SERIES = {
+    "series/altitude": ("Altitude, ft", [("h ft", "alt_ft", (0, 128, 255))]),
+    "series/velocity": ("Velocity, ft/s", [("V inertial", "v_inertial_ft_s", (255, 120, 0)),
+                                           ("V rel", "v_rel_ft_s", (150, 150, 150))]),
+    "series/qbar": ("Dynamic q, psf", [("q", "qbar_psf", (200, 60, 200))]),
+    "series/mach": ("Mach", [("M", "mach", (200, 200, 0))]),
+    "series/thrust_weight": ("Thrust and weight, lb", [("thrust", "thrust_lb", (255, 80, 40)),
+                                                      ("weight", "weight_lb", (80, 160, 255))]),
+    "series/vgo": ("Velocity to go, ft/s", [("|V_go|", "vgo_ft_s", (0, 220, 160))]),
+    "series/nozzles": ("Nozzle deflections, deg",
+                       [("delta theta", "delta_theta_deg", (255, 80, 80)),
+                        ("delta psi", "delta_psi_deg", (80, 220, 80)),
+                        ("delta phi", "delta_phi_deg", (80, 160, 255))]),
+    "series/orbit": ("Osculating perigee and apogee, ft",
+                     [("perigee", "perigee_alt_ft", (255, 150, 0)),
+                      ("apogee", "apogee_alt_ft", (0, 200, 255)),
+                      ("target perigee", "target_perigee_alt_ft", (0, 200, 120))]),
+}
+BOOST_ANGLES = {
+    "angles/alpha": [("alpha", "alpha_deg", (255, 80, 80)), ("alpha cmd", "alpha_cmd_deg", (120, 40, 40))],
+    "angles/alpha_total": [("total alpha", "alpha_total_deg", (255, 200, 0))],
+    "angles/beta_cmd": [("beta cmd", "beta_cmd_deg", (40, 160, 40))],
+    "angles/bank_cmd": [("bank cmd", "bank_cmd_deg", (60, 110, 200))],
+}
+
+TITLE_AV = "Altitude-velocity"
+TITLE_GT = "Ground track"
+
+
+def boost_blueprint(av_x_range, av_y_range) -> rrb.Blueprint:
+    """The boost panel's layout; the altitude-velocity bounds come from the scenario."""
+    av = rrb.Spatial2DView(origin=AV, name=TITLE_AV,
+                           visual_bounds=rrb.VisualBounds2D(x_range=list(av_x_range),
+                                                            y_range=list(av_y_range)),
+                           overrides={"/" + AV_FLOWN: _always_from_start(),
+                                      "/" + AV_FLOWN_REL: _always_from_start(),
+                                      "/" + AV_MARKERS: _always_from_start()})
+    gt = rrb.MapView(origin=GT, name=TITLE_GT, zoom=1.0,
+                     overrides={"/" + GT_TRACK: _always_from_start()})
+    att = rrb.Spatial3DView(origin=ATT, name=TITLE_ATT)
+    adi = rrb.Spatial2DView(origin=ADI, name=TITLE_ADI,
+                            visual_bounds=rrb.VisualBounds2D(x_range=[-125.0, 125.0],
+                                                             y_range=[-150.0, 150.0]))
+    angles = rrb.TimeSeriesView(origin="angles", name=TITLE_ANGLES, axis_x=_whole_run())
+    events = rrb.TextLogView(origin=EVENTS, name=TITLE_EVENTS)
+    readout = rrb.TextDocumentView(origin=READOUT, name=TITLE_READOUT)
+    series = [rrb.TimeSeriesView(origin=e, name=title, axis_x=_whole_run())
+              for e, (title, _s) in BOOST_SERIES.items()]
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(av, gt, row_shares=[1.1, 1.0]),
+            rrb.Vertical(rrb.Horizontal(att, adi), readout, rrb.Horizontal(angles, events),
+                         row_shares=[1.2, 0.9, 1.0]),
+            rrb.Grid(*series, grid_columns=2),
+            column_shares=[1.25, 1.1, 1.0]),
+        rrb.TimePanel(timeline=TIMELINE, state="collapsed"),
+        collapse_panels=True)

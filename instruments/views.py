@@ -102,13 +102,27 @@ def log_static(corridor, lat0_deg: float, lon0_deg: float) -> None:
     rr.log(bp.MAP_START, rr.GeoPoints(lat_lon=[[lat0_deg, lon0_deg]],
                                       radii=rr.Radius.ui_points(5.0), colors=[(0, 200, 0)]),
            static=True)
-    # attitude: NED world, horizon grid, north/east arrows, the glider mesh
+    log_attitude_static(attitude.glider_mesh())
+    log_display_styles()
+    # series styles
+    for ent, (_title, items) in bp.SERIES.items():
+        rr.log(ent, rr.SeriesLines(names=[n for n, _k, _c in items],
+                                   colors=[c for _n, _k, c in items]), static=True)
+    for ent, items in bp.ANGLES.items():
+        rr.log(ent, rr.SeriesLines(names=[n for n, _k, _c in items],
+                                   colors=[c for _n, _k, c in items]), static=True)
+
+
+def log_attitude_static(mesh) -> None:
+    """The 3-D attitude view's world (NED, horizon grid, north / east arrows, the vehicle's
+    mesh (vertices, triangles, colours) in body axes) and the ADI's fixed frame; shared by
+    the glider and the boost panels."""
     rr.log(bp.ATT, rr.ViewCoordinates.RIGHT_HAND_Z_DOWN, static=True)
     rr.log(bp.ATT_HORIZON, rr.LineStrips3D(attitude.horizon_grid(), colors=[(90, 120, 90)],
                                            radii=0.02), static=True)
     rr.log(bp.ATT_NORTH, rr.Arrows3D(vectors=[[6.0, 0, 0], [0, 6.0, 0]], colors=[(255, 255, 0),
                                      (0, 200, 255)], labels=["N", "E"], radii=0.05), static=True)
-    v, tri, col = attitude.glider_mesh()
+    v, tri, col = mesh
     rr.log(bp.ATT_MESH, rr.Mesh3D(vertex_positions=v, triangle_indices=tri, vertex_colors=col),
            static=True)
     # ADI frame
@@ -121,14 +135,6 @@ def log_static(corridor, lat0_deg: float, lon0_deg: float) -> None:
                                                        radii=rr.Radius.ui_points(2.5)), static=True)
     rr.log(f"{bp.ADI_FRAME}/tape", rr.LineStrips2D(tape, colors=[(200, 200, 200)],
                                                    radii=rr.Radius.ui_points(1.0)), static=True)
-    log_display_styles()
-    # series styles
-    for ent, (_title, items) in bp.SERIES.items():
-        rr.log(ent, rr.SeriesLines(names=[n for n, _k, _c in items],
-                                   colors=[c for _n, _k, c in items]), static=True)
-    for ent, items in bp.ANGLES.items():
-        rr.log(ent, rr.SeriesLines(names=[n for n, _k, _c in items],
-                                   colors=[c for _n, _k, c in items]), static=True)
 
 
 # ----- batched time series -------------------------------------------------------------------
@@ -149,6 +155,12 @@ def log_display_styles() -> None:
     rr.log(bp.HV_FLOWN, rr.LineStrips2D.from_fields(colors=[C_FLOWN], radii=ui(1.5)), static=True)
     rr.log(bp.MAP_CURRENT, rr.GeoPoints.from_fields(colors=[C_CURRENT], radii=ui(7.0)), static=True)
     rr.log(bp.MAP_TRACK, rr.GeoLineStrings.from_fields(colors=[C_FLOWN], radii=ui(2.0)), static=True)
+    log_attitude_styles()
+
+
+def log_attitude_styles() -> None:
+    """Static colours and sizes of the 3-D velocity arrow and the ADI's moving parts."""
+    ui = rr.Radius.ui_points
     rr.log(bp.ATT_VELOCITY, rr.Arrows3D.from_fields(colors=[(255, 120, 0)], labels=["V rel"],
                                                     radii=0.05), static=True)
     white = [(230, 230, 230)]
@@ -183,6 +195,14 @@ def log_display(s: dict, prev: dict | None, readout: str) -> None:
         if abs(lon - plon) < 180.0:
             rr.log(bp.MAP_TRACK, rr.GeoLineStrings.from_fields(
                 line_strings=np.array([[[plat, plon], [lat, lon]]])))
+    log_attitude(s)
+    rr.log(bp.READOUT, rr.TextDocument(readout, media_type=rr.MediaType.MARKDOWN))
+
+
+def log_attitude(s: dict) -> None:
+    """The 3-D vehicle, its relative-velocity arrow and the ADI for one state frame (any
+    vehicle whose frames carry quat_body_from_ned, v_north/east/down_ft_s, the Euler angles
+    and alpha_deg)."""
     q_xyzw = attitude.ned_from_body_xyzw(s["quat_body_from_ned"])
     rr.log(bp.ATT_VEHICLE, rr.Transform3D(rotation=rr.Quaternion(xyzw=q_xyzw)))
     vn, ve, vd = s["v_north_ft_s"], s["v_east_ft_s"], s["v_down_ft_s"]
@@ -202,7 +222,6 @@ def log_display(s: dict, prev: dict | None, readout: str) -> None:
         positions=_READOUT_XY,
         labels=[f"pitch {s['pitch_deg']:+.1f}", f"bank {s['roll_deg']:+.1f}",
                 f"alpha {s['alpha_deg']:.1f}", f"hdg {s['heading_deg'] % 360.0:05.1f}"]))
-    rr.log(bp.READOUT, rr.TextDocument(readout, media_type=rr.MediaType.MARKDOWN))
 
 
 # ----- predictions ---------------------------------------------------------------------------

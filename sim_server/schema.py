@@ -95,17 +95,18 @@ STATE_FIELDS = {
 }
 
 # what a boost's state frame carries besides the shared fields above (t_s, frame, epoch,
-# alt_ft, lat_deg (geodetic), lon_deg, v_*, gamma_deg, mach, qbar_psf, alpha_deg, the Euler
-# angles, quat_body_from_ned, pos_eci_ft, the commands and guidance_mode)
+# alt_ft, lat_deg (geodetic), lon_deg, pos_eci_ft, pos_ecef_ft, v_*, gamma_deg, mach, qbar_psf,
+# alpha_deg, the Euler angles, quat_body_from_ned, the commands, guidance_mode, range_nmi)
 BOOST_STATE_FIELDS = {
     "r_ft": ("ft", "geocentric radius"),
     "thrust_lb": ("lbf", "thrust"), "weight_lb": ("lbf", "weight (mass * g0)"),
+    "mass_slug": ("slug", "mass"),
     "stage": ("int", "burning stage, 1..3"),
     "phase": ("str", "vertical_rise | tilt | gravity_turn | vgo_steering | cutoff"),
     "theta_from_vertical_deg": ("deg", "thrust axis from the geocentric vertical"),
     "gamma_from_vertical_deg": ("deg", "relative wind from the geocentric vertical"),
     "alpha_total_deg": ("deg", "total angle of attack"),
-    "vgo_ft_s": ("ft/s", "|V_go|, velocity to be gained (0 before the perigee radius)"),
+    "vgo_ft_s": ("ft/s", "|V_go|, velocity to be gained (nil before the perigee radius)"),
     "delta_theta_deg": ("deg", "pitch nozzle deflection"),
     "delta_psi_deg": ("deg", "yaw nozzle deflection"),
     "delta_phi_deg": ("deg", "roll nozzle deflection"),

@@ -24,6 +24,7 @@ from sim_server import schema
 from sim_server.boost import orbital
 from sim_server.boost.flight import MODES, BoostFlight
 from sim_server.boost.local_frame import attitude_outputs, osculating_outputs
+from sim_server.outputs import NMI_FT
 from sim_server.commands import AppliedCommand, CommandState, PendingCommand
 from sim_server.simulation import Event
 
@@ -165,6 +166,15 @@ class BoostSimulation:
         out.update(osculating_outputs(fl.y))
         out["gamma_deg"] = 90.0 - out["gamma_from_vertical_deg"]
         out["pos_eci_ft"] = list(fl.y[0:3])
+        c, sn = math.cos(orbital.OMEGA_E * t), math.sin(orbital.OMEGA_E * t)
+        ecef = (c * x + sn * y, -sn * x + c * y, z)           # ECI = ECEF at t = 0
+        out["pos_ecef_ft"] = list(ecef)
+        x0, y0, z0 = fl.y0[0:3]
+        cr = (y0 * ecef[2] - z0 * ecef[1], z0 * ecef[0] - x0 * ecef[2], x0 * ecef[1] - y0 * ecef[0])
+        ang = math.atan2(math.sqrt(cr[0] ** 2 + cr[1] ** 2 + cr[2] ** 2),
+                         x0 * ecef[0] + y0 * ecef[1] + z0 * ecef[2])
+        out["range_nmi"] = ang * orbital.A_E / NMI_FT          # great circle from the pad
+        out["mass_slug"] = fl.y[18]
         out["vel_eci_ft_s"] = list(fl.y[3:6])
         out["t_s"] = t
         out["frame"] = self.frame
