@@ -167,10 +167,10 @@ def adi_dynamic(pitch_deg: float, bank_deg: float, heading_deg: float):
 
 def rocket_mesh(segments: int = 16):
     """A slim launch vehicle along body +x (nose), feet-ish units like the glider: a cylinder
-    of radius 0.35 from x = -4 to 2.4, a nose cone to x = 4, and four tail fins (in the body
+    of radius 0.5 from x = -4 to 2.4, a nose cone to x = 4, and four tail fins (in the body
     y and z planes, so roll shows)."""
     th = np.linspace(0.0, 2.0 * math.pi, segments, endpoint=False)
-    rad, x_tail, x_shoulder, x_nose = 0.35, -4.0, 2.4, 4.0
+    rad, x_tail, x_shoulder, x_nose = 0.5, -4.0, 2.4, 4.0
     ring = np.column_stack([np.cos(th), np.sin(th)]) * rad
     tail = np.column_stack([np.full(segments, x_tail), ring])
     shoulder = np.column_stack([np.full(segments, x_shoulder), ring])

@@ -146,14 +146,14 @@ BOOST_SERIES = {
                                            ("V rel", "v_rel_ft_s", (150, 150, 150))]),
     "series/qbar": ("Dynamic q, psf", [("q", "qbar_psf", (200, 60, 200))]),
     "series/mach": ("Mach", [("M", "mach", (200, 200, 0))]),
-    "series/thrust_weight": ("Thrust and weight, lb", [("thrust", "thrust_lb", (255, 80, 40)),
+    "series/thrust_weight": ("Thrust, weight, lb", [("thrust", "thrust_lb", (255, 80, 40)),
                                                       ("weight", "weight_lb", (80, 160, 255))]),
     "series/vgo": ("Velocity to go, ft/s", [("|V_go|", "vgo_ft_s", (0, 220, 160))]),
-    "series/nozzles": ("Nozzle deflections, deg",
+    "series/nozzles": ("Nozzles, deg",
                        [("delta theta", "delta_theta_deg", (255, 80, 80)),
                         ("delta psi", "delta_psi_deg", (80, 220, 80)),
                         ("delta phi", "delta_phi_deg", (80, 160, 255))]),
-    "series/orbit": ("Osculating perigee and apogee, ft",
+    "series/orbit": ("Perigee, apogee, ft",
                      [("perigee", "perigee_alt_ft", (255, 150, 0)),
                       ("apogee", "apogee_alt_ft", (0, 200, 255)),
                       ("target perigee", "target_perigee_alt_ft", (0, 200, 120))]),
@@ -169,30 +169,43 @@ TITLE_AV = "Altitude-velocity"
 TITLE_GT = "Ground track"
 
 
-def boost_blueprint(av_x_range, av_y_range) -> rrb.Blueprint:
-    """The boost panel's layout; the altitude-velocity bounds come from the scenario."""
+def boost_blueprint(av_x_range, av_y_range, orbit_y_range, eye_ned) -> rrb.Blueprint:
+    """The boost panel's layout; the altitude-velocity bounds and the perigee / apogee axis
+    come from the scenario (the osculating perigee starts near minus the earth's radius, which
+    would flatten the approach to the target onto the zero line), and so does the 3-D eye
+    (NED, beside the launch azimuth, so the pitch-over shows in profile)."""
+    import rerun.blueprint.encodings as rbe
     av = rrb.Spatial2DView(origin=AV, name=TITLE_AV,
                            visual_bounds=rrb.VisualBounds2D(x_range=list(av_x_range),
                                                             y_range=list(av_y_range)),
                            overrides={"/" + AV_FLOWN: _always_from_start(),
                                       "/" + AV_FLOWN_REL: _always_from_start(),
                                       "/" + AV_MARKERS: _always_from_start()})
-    gt = rrb.MapView(origin=GT, name=TITLE_GT, zoom=1.0,
+    gt = rrb.MapView(origin=GT, name=TITLE_GT, zoom=2.0,
                      overrides={"/" + GT_TRACK: _always_from_start()})
-    att = rrb.Spatial3DView(origin=ATT, name=TITLE_ATT)
+    att = rrb.Spatial3DView(origin=ATT, name=TITLE_ATT,
+                            eye_controls=rrb.archetypes.EyeControls3D(
+                                position=list(eye_ned), look_target=[0.0, 0.0, -0.5],
+                                eye_up=[0.0, 0.0, -1.0]))
     adi = rrb.Spatial2DView(origin=ADI, name=TITLE_ADI,
                             visual_bounds=rrb.VisualBounds2D(x_range=[-125.0, 125.0],
                                                              y_range=[-150.0, 150.0]))
     angles = rrb.TimeSeriesView(origin="angles", name=TITLE_ANGLES, axis_x=_whole_run())
-    events = rrb.TextLogView(origin=EVENTS, name=TITLE_EVENTS)
+    # the entity column says nothing here (one entity) and the tile is narrow
+    events = rrb.TextLogView(origin=EVENTS, name=TITLE_EVENTS, columns=rrb.archetypes.TextLogColumns(
+        text_log_columns=[rbe.TextLogColumn("LogLevel"), rbe.TextLogColumn("Body"),
+                          rbe.TextLogColumn("EntityPath", visible=False)]))
     readout = rrb.TextDocumentView(origin=READOUT, name=TITLE_READOUT)
-    series = [rrb.TimeSeriesView(origin=e, name=title, axis_x=_whole_run())
+    series = [rrb.TimeSeriesView(origin=e, name=title, axis_x=_whole_run(),
+                                 axis_y=rrb.ScalarAxis(range=list(orbit_y_range))
+                                 if e == "series/orbit" else None)
               for e, (title, _s) in BOOST_SERIES.items()]
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(av, gt, row_shares=[1.1, 1.0]),
-            rrb.Vertical(rrb.Horizontal(att, adi), readout, rrb.Horizontal(angles, events),
-                         row_shares=[1.2, 0.9, 1.0]),
+            rrb.Vertical(rrb.Horizontal(att, adi), readout,
+                         rrb.Horizontal(angles, events, column_shares=[1.0, 1.3]),
+                         row_shares=[1.2, 0.8, 1.0]),
             rrb.Grid(*series, grid_columns=2),
             column_shares=[1.25, 1.1, 1.0]),
         rrb.TimePanel(timeline=TIMELINE, state="collapsed"),

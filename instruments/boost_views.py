@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import rerun as rr
 
-from instruments import attitude, geo, views
+from instruments import attitude, views
 from instruments import blueprint as bp
 from sim_server.boost import orbital
 
@@ -95,13 +95,14 @@ def log_static(geom: AVGeometry, lat0_deg: float, lon0_deg: float, site: str) ->
     rr.log(f"{bp.AV_GUIDES}/target", rr.Points2D(
         tp, colors=[C_TARGET], radii=ui(7.0),
         labels=[f"target V_p {geom.perigee_speed_ft_s:,.0f}"], show_labels=True), static=True)
+    # between the flown path (crosses at ~15,000 ft/s) and the circular-speed line (~25,000)
     rr.log(f"{bp.AV_GUIDES}/perigee_label", rr.Points2D(
-        [[2.6, tp[0, 1] - 0.8]], radii=0.01, colors=[C_PERIGEE],
-        labels=[f"target perigee {geom.perigee_alt_ft:,.0f} ft"]), static=True)
+        [[0.64 * x_max, tp[0, 1] - 0.8]], radii=0.01, colors=[C_PERIGEE],
+        labels=[f"perigee {geom.perigee_alt_ft:,.0f} ft"]), static=True)
     # legend in the empty top-left corner (high up at low speed is never flown)
     legend = [("flown, V inertial", C_FLOWN, 1.5), ("flown, V rel", C_FLOWN_REL, 1.2),
               ("circular speed", C_CIRCULAR, 1.2), ("target perigee", C_PERIGEE, 1.4)]
-    x0, y0, dy = 1.0, y_min + 1.2, 1.5
+    x0, y0, dy = 1.0, y_min + 2.2, 1.5
     for i, (text, col, width) in enumerate(legend):
         y = y0 + i * dy
         rr.log(f"{bp.AV_AXES}/legend/{i}", rr.LineStrips2D([[[x0, y], [x0 + 1.6, y]]],
@@ -133,7 +134,7 @@ def log_static(geom: AVGeometry, lat0_deg: float, lon0_deg: float, site: str) ->
     rr.log(f"{bp.AV_AXES}/labels", rr.Points2D(tick_pts, labels=tick_txt, radii=0.01,
                                                colors=[C_AXES]), static=True)
     # ground track: graticule (offline there are no tiles) and the launch site
-    rr.log(bp.GT_GRATICULE, rr.GeoLineStrings(lat_lon=geo.graticule(), radii=ui(0.6),
+    rr.log(bp.GT_GRATICULE, rr.GeoLineStrings(lat_lon=_graticule_about(lon0_deg), radii=ui(0.6),
                                               colors=[(110, 110, 110)]), static=True)
     rr.log(bp.GT_SITE, rr.GeoPoints(lat_lon=[[lat0_deg, lon0_deg]], radii=ui(6.0),
                                     colors=[(0, 200, 0)]), static=True)
@@ -157,6 +158,27 @@ def log_static(geom: AVGeometry, lat0_deg: float, lon0_deg: float, site: str) ->
     for ent, items in bp.BOOST_ANGLES.items():
         rr.log(ent, rr.SeriesLines(names=[n for n, _k, _c in items],
                                    colors=[c for _n, _k, c in items]), static=True)
+
+
+def _graticule_about(lon0_deg: float, half_width_deg: float = 120.0):
+    """10-degree graticule over the longitudes within half_width of the launch site: the map
+    view centres on its data's bounds, and a whole-world graticule would centre it on
+    longitude 0, the launch site at the tile's edge."""
+    lon0 = 10.0 * round(lon0_deg / 10.0)
+    lines = []
+    lons = np.linspace(lon0 - half_width_deg, lon0 + half_width_deg, 49)
+    for la in np.arange(-80.0, 80.0 + 1e-9, 10.0):
+        lines.append(np.column_stack([np.full_like(lons, la), lons]))
+    lats = np.linspace(-80.0, 80.0, 33)
+    for lo in np.arange(lon0 - half_width_deg, lon0 + half_width_deg + 1e-9, 10.0):
+        lines.append(np.column_stack([lats, np.full_like(lats, lo)]))
+    # rerun wants longitudes within [-180, 180]: wrap and split where a line crosses 180
+    out = []
+    for ln in lines:
+        ln = ln.copy()
+        ln[:, 1] = (ln[:, 1] + 180.0) % 360.0 - 180.0
+        out += views._split_dateline(ln)
+    return out
 
 
 # ----- batched time series -------------------------------------------------------------------

@@ -64,6 +64,9 @@ class Panel:
         self.worker = prediction.Worker(scenario, cfg) if predict == "worker" else None
         self.counts = {"states": 0, "displays": 0, "predictions": 0, "events": 0}
 
+    def blueprint(self):
+        return bp.blueprint()
+
     # ----- static ------------------------------------------------------------------------
     def log_static(self) -> None:
         views.log_static(self.corridor, self.lat0, self.lon0)
@@ -204,17 +207,30 @@ class Panel:
             self.worker.close()
 
 
-def run_session(source, sinks, *, predict_every_s: float, display_every_s: float,
+def is_boost(source) -> bool:
+    from sim_server import schema
+    return getattr(source, "vehicle", None) == schema.VEHICLE_BOOST
+
+
+def run_session(source, sinks, *, predict_every_s: float | None, display_every_s: float,
                 predict: bool = True, recording_id: str | None = None,
-                until_s: float | None = None, log=print) -> Panel:
+                until_s: float | None = None, log=print):
+    """predict_every_s None: the vehicle's default (glider 60 s, boost 5 s of sim time)."""
     rr.init(bp.APP_ID, recording_id=recording_id or f"session-{source.session.header.get('sim_id', 'x')}")
-    sinks.attach(bp.blueprint())
-    panel = Panel(source.scenario, predict="inline" if predict else "off",
-                  predict_every_s=predict_every_s, display_every_s=display_every_s, log=log)
-    panel.log_static()
     records = source.records
     if until_s is not None:
         records = [r for r in records if float(r.get("t_s", 0.0)) <= until_s + 1e-9]
+    if is_boost(source):
+        from instruments import boost_panel
+        panel = boost_panel.from_source(source, records, predict="inline" if predict else "off",
+                                        predict_every_s=predict_every_s,
+                                        display_every_s=display_every_s, log=log)
+    else:
+        panel = Panel(source.scenario, predict="inline" if predict else "off",
+                      predict_every_s=predict_every_s or 60.0, display_every_s=display_every_s,
+                      log=log)
+    sinks.attach(panel.blueprint())
+    panel.log_static()
     panel.ingest_session(records)
     return panel
 
@@ -234,13 +250,19 @@ class StopFlag:
         return self.event.is_set()
 
 
-def run_live(source, sinks, *, predict_every_s: float, tick_hz: float = 20.0,
+def run_live(source, sinks, *, predict_every_s: float | None, tick_hz: float = 20.0,
              predict: bool = True, exit_at_end: bool = False, duration_s: float | None = None,
-             log=print) -> Panel:
+             log=print):
+    """predict_every_s None: the vehicle's default (glider 3 s, boost 1 s of wall time)."""
     rr.init(bp.APP_ID, recording_id=f"live-{source.sim_id}-{int(time.time())}")
-    sinks.attach(bp.blueprint())
-    panel = Panel(source.scenario, predict="worker" if predict else "off",
-                  predict_every_s=predict_every_s, log=log)
+    if is_boost(source):
+        from instruments import boost_panel
+        panel = boost_panel.BoostPanel(source.scenario, predict="worker" if predict else "off",
+                                       predict_every_s=predict_every_s, log=log)
+    else:
+        panel = Panel(source.scenario, predict="worker" if predict else "off",
+                      predict_every_s=predict_every_s or 3.0, log=log)
+    sinks.attach(panel.blueprint())
     panel.log_static()
     stop = StopFlag()
     period = 1.0 / tick_hz

@@ -33,6 +33,39 @@ def scenario_from_session_header(header: dict, origin: str):
         raise UserError(f"{origin}: cannot rebuild the scenario: {e}") from None
 
 
+def header_vehicle(header: dict) -> str:
+    """Which vehicle a session flew: the header says (newer files); a boost document says so
+    too (its [scenario] kind)."""
+    v = header.get("vehicle")
+    if v:
+        return str(v)
+    doc = header.get("scenario_doc")
+    if isinstance(doc, dict) and isinstance(doc.get("scenario"), dict) \
+            and doc["scenario"].get("kind") == "boost":
+        return schema.VEHICLE_BOOST
+    return schema.VEHICLE_GLIDER
+
+
+def boost_scenario_from_session_header(header: dict, origin: str):
+    """The boost scenario of a session: its header's scenario document (what was flown, with
+    any --set), else the scenario file it names."""
+    from sim_server.boost import scenario as boost_scenario
+    from sim_server.scenario.loader import ScenarioError
+
+    doc = header.get("scenario_doc")
+    try:
+        if doc is not None:
+            if not isinstance(doc, dict) or not all(isinstance(t, dict) for t in doc.values()):
+                raise boost_scenario.BoostScenarioError("scenario_doc is not a table of tables")
+            return boost_scenario.from_dict(doc, origin)
+        return boost_scenario.load(header.get("scenario_path") or header.get("scenario_name") or "")
+    # a hand-edited document can also carry wrong types (a table given as a string, a number
+    # where a quantity string belongs): one line for those too, not a traceback
+    except (boost_scenario.BoostScenarioError, ScenarioError, TypeError, AttributeError,
+            ValueError, OSError) as e:
+        raise UserError(f"{origin}: cannot rebuild the boost scenario: {e}") from None
+
+
 class SessionSource:
     """All records of a session file: the scenario, the state frames and the events."""
 
@@ -45,7 +78,11 @@ class SessionSource:
         except SessionError as e:
             raise UserError(str(e)) from None
         self.path = path
-        self.scenario = scenario_from_session_header(self.session.header, path)
+        self.vehicle = header_vehicle(self.session.header)
+        if self.vehicle == schema.VEHICLE_BOOST:
+            self.scenario = boost_scenario_from_session_header(self.session.header, path)
+        else:
+            self.scenario = scenario_from_session_header(self.session.header, path)
         self.records = [r for r in self.session.records if r.get("type") in ("state", "event")]
         self.torn_bytes = self.session.torn_bytes
 
@@ -98,6 +135,8 @@ def scenario_for_status(status: dict, scenario_arg: str | None = None):
     from sim_server.scenario.loader import ScenarioError, load_scenario
     from sim_server.scenario.model import ModelOptions, WindModel
 
+    if status.get("vehicle") == schema.VEHICLE_BOOST:
+        return boost_scenario_for_status(status, scenario_arg)
     if scenario_arg:
         try:
             return load_scenario(scenario_arg)
@@ -128,6 +167,28 @@ def scenario_for_status(status: dict, scenario_arg: str | None = None):
     return sc
 
 
+def boost_scenario_for_status(status: dict, scenario_arg: str | None = None):
+    """A live boost's scenario: --scenario, else the server's session header, else the shipped
+    scenario of the status's name."""
+    from sim_server.boost import scenario as boost_scenario
+
+    path = status.get("session_file") or ""
+    if not scenario_arg and path and os.path.exists(path):
+        try:
+            from sim_server.session.reader import read_session
+            return boost_scenario_from_session_header(read_session(path).header, path)
+        except Exception:
+            pass
+    name = scenario_arg or status.get("scenario", "")
+    from sim_server.scenario.loader import ScenarioError
+    try:
+        return boost_scenario.load(name)
+    except (boost_scenario.BoostScenarioError, ScenarioError, OSError) as e:
+        where = "--scenario" if scenario_arg else "server scenario"
+        raise UserError(f"{where} {name!r}: {e}" + ("" if scenario_arg else "; give --scenario")) \
+            from None
+
+
 class ZenohSource:
     """Live state and events of one server."""
 
@@ -142,6 +203,7 @@ class ZenohSource:
             raise UserError(f"--connect: {e}", 3) from None
         self.status = find_server(self.z, sim_id)
         self.sim_id = self.status["sim_id"]
+        self.vehicle = self.status.get("vehicle") or schema.VEHICLE_GLIDER
         self.scenario = scenario_for_status(self.status, scenario_arg)
         self._events: collections.deque = collections.deque(maxlen=10_000)
         self._lock = threading.Lock()

@@ -11,7 +11,7 @@ One line, one instruction; `#` starts a comment; blank lines are ignored:
     abort
 
 Commands: `alpha|beta|bank set|step VALUE`, `alpha|beta|bank ramp VALUE at RATE`,
-`mode manual|gamma_hold`, `abort`. Waits: `until VAR <|<=|>|>= QUANTITY` with VAR one of
+`mode manual|gamma_hold` (re-entry), `mode auto|manual` (boost), `abort`. Waits: `until VAR <|<=|>|>= QUANTITY` with VAR one of
 WAIT_VARIABLES. Quantities carry a unit (sim_server.units); thousands may be grouped with
 commas. Ranges are those of the wire protocol (schema.COMMAND_RANGES_DEG). Any problem is a
 ScriptError naming `file:line`, raised while parsing, so nothing is sent from a bad script.
@@ -224,9 +224,11 @@ def _action(ln: _Line, at_t, at_event) -> ScriptCommand:
         ln.end()
         return ScriptCommand(ln.number, ln.text, kind, op, value, rate, "", at_t, at_event)
     if kind == "mode":
-        mode = ln.next(f"a guidance mode ({' or '.join(schema.GUIDANCE_MODES)})")
-        if mode not in schema.GUIDANCE_MODES:
-            ln.fail(f"mode: expected {' or '.join(schema.GUIDANCE_MODES)}, got {mode!r}")
+        # re-entry and boost modes: the server says which its vehicle flies
+        modes = tuple(dict.fromkeys(schema.GUIDANCE_MODES + schema.BOOST_GUIDANCE_MODES))
+        mode = ln.next(f"a guidance mode ({' or '.join(modes)})")
+        if mode not in modes:
+            ln.fail(f"mode: expected {' or '.join(modes)}, got {mode!r}")
         ln.end()
         return ScriptCommand(ln.number, ln.text, "mode", "set", 0.0, 0.0, mode, at_t, at_event)
     if kind == "abort":

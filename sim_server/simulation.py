@@ -186,6 +186,9 @@ class Simulation:
                       rate_rad_s: float = 0.0, mode: str = "", id: str = "",
                       origin: str = "") -> AppliedCommand:
         """Apply a command now, at the current frame boundary."""
+        if kind == "mode" and mode not in self.GUIDANCE_MODES:
+            raise ValueError(f"unknown re-entry guidance mode {mode!r} (expected "
+                             f"{', '.join(self.GUIDANCE_MODES)})")
         rec = AppliedCommand(self.frame, kind, op, value_rad, rate_rad_s, mode, id, origin)
         if kind == "abort":
             self._end("abort", {"origin": origin, "id": id})

@@ -87,7 +87,7 @@ BAD_LINES = [
     ("alpha ramp 20 deg", "alpha ramp needs a rate"),
     ("alpha ramp 20 deg at 30 deg/s", "ramp rate 30 deg/s is outside 0 < r <= 20 deg/s"),
     ("alpha ramp 20 deg at 0 deg/s", "is outside 0 < r <= 20"),
-    ("mode auto", "mode: expected manual or gamma_hold, got 'auto'"),
+    ("mode cruise", "mode: expected manual or gamma_hold or auto, got 'cruise'"),
     ("abort now", "unexpected 'now' at the end of the line"),
     ("until h < 3", "(no unit)"),
     ("until h = 3 ft", "expected <, <=, > or >=, got '='"),

@@ -22,6 +22,7 @@ import math
 
 from sim_server import schema
 from sim_server.boost import orbital
+from sim_server.boost.dynamics import ellipsoid_radius
 from sim_server.boost.flight import MODES, BoostFlight
 from sim_server.boost.local_frame import attitude_outputs, osculating_outputs
 from sim_server.outputs import NMI_FT
@@ -76,6 +77,11 @@ class BoostSimulation:
 
     def frame_time(self, frame):
         return frame * self.steps_per_frame * self.scenario.dt
+
+    def altitude_ft(self):
+        """Height above the ellipsoid along the geocentric radial, as the derivative's alt."""
+        x, y, z = self.flight.y[0:3]
+        return math.sqrt(x * x + y * y + z * z) - ellipsoid_radius(x, y, z)
 
     def frame_at_or_after(self, t_s):
         k = math.ceil(t_s / self.scenario.dt - 1e-9)

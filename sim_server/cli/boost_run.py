@@ -18,19 +18,44 @@ def is_boost(name_or_path: str) -> bool:
         return False          # the general loader reports it properly
 
 
-def run_boost(name_or_path: str) -> int:
+def run_boost(name_or_path: str, script_path: str | None = None, out: str | None = None,
+              every_s: float = 1.0) -> int:
+    """Fly a boost in fast time and print its events and orbit. With a pilot script or an
+    output file it is flown through the frame-stepping core the server uses
+    (BoostSimulation at 100 Hz), so `run --script` and a console's script agree frame for
+    frame and a `.msgpack` output replays with `udoftt replay --verify`."""
     from sim_server.boost import scenario as bs
     from sim_server.cli.errors import UserError
 
+    if out and not (out.endswith(".csv") or out.endswith(".msgpack")):
+        raise UserError(f"--out {out}: expected a file name ending in .csv or .msgpack")
+    script = None
+    if script_path:
+        from sim_server.script import ScriptError, read_script
+        try:
+            script = read_script(script_path)
+        except ScriptError as e:
+            raise UserError(str(e)) from None
+        for c in script.commands:
+            if c.at_event is not None:
+                raise UserError(f"{script_path}:{c.line}: {c.at_event.replace('_', ' ')}: a "
+                                "re-entry event; a boost script uses times and waits")
+            if c.kind == "mode" and c.mode not in ("auto", "manual"):
+                raise UserError(f"{script_path}:{c.line}: mode {c.mode}: a boost flies auto or "
+                                "manual (abort is a command of its own)")
     try:
         scn = bs.load(name_or_path)
-        res = bs.run(scn)
+        if script is None and out is None:
+            res = bs.run(scn)
+            events = [(t, kind, text) for t, kind, text in res.events]
+        else:
+            res, events = _fly_core(name_or_path, script, out, every_s)
     except bs.BoostScenarioError as e:
         raise UserError(str(e)) from None
     print(f"{scn.name}: boost to a = {scn.a_ft:,.0f} ft, e = {scn.e:g}, i = {scn.inc_deg:g} deg "
           f"from {scn.site} (Martinsen 1968)")
     print(f"{'t, s':>10}  event")
-    for t, kind, text in res.events:
+    for t, kind, text in events:
         print(f"{t:10.2f}  {kind}" + (f": {text}" if text else ""))
     if res.status != "orbit":
         print(f"\nno orbit: {res.status} {res.reason}")
@@ -42,6 +67,82 @@ def run_boost(name_or_path: str) -> int:
     q, alt, t = res.max_q
     print(f"max q {q:,.0f} psf at {alt:,.0f} ft, t {t:.1f} s")
     return 0
+
+
+def _fly_core(name_or_path, script, out, every_s):
+    """(BoostResult, printable events) of a flight through BoostSimulation, with the script
+    fed at frame boundaries and the session or CSV written as it flies."""
+    import csv
+    import sys
+
+    from sim_server import schema
+    from sim_server.boost.serving import served_boost
+    from sim_server.cli.errors import UserError
+
+    face, sim = served_boost(name_or_path)
+    recorder = None
+    if out and out.endswith(".msgpack"):
+        from sim_server.session.writer import SessionWriter
+        try:
+            recorder = SessionWriter.create(out, face, sim, driver="run", doc=face.doc,
+                                            extra={"vehicle": schema.VEHICLE_BOOST})
+        except OSError as e:
+            raise UserError(f"--out {out}: {e.strerror}", code=3) from None
+    feeder = None
+    if script is not None:
+        from sim_server.script import FastTimeScript
+        feeder = FastTimeScript(sim, script, warn=lambda m: print(m, file=sys.stderr))
+        feeder.at_boundary()
+    rows = [_csv_row(sim.outputs())] if out and out.endswith(".csv") else []
+    next_t = every_s
+    while sim.step_frame():
+        if feeder is not None:
+            feeder.at_boundary()
+        if recorder is not None:
+            recorder.after_frame(sim)
+        if rows and sim.t_s >= next_t - 1e-9:
+            rows.append(_csv_row(sim.outputs()))
+            while next_t <= sim.t_s + 1e-9:
+                next_t += every_s
+    if recorder is not None:
+        recorder.after_frame(sim)
+        recorder.close(sim)
+    if rows:
+        rows.append(_csv_row(sim.outputs()))
+        try:
+            with open(out, "w", newline="") as fh:
+                w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
+                w.writeheader()
+                w.writerows(rows)
+        except OSError as e:
+            raise UserError(f"--out {out}: {e.strerror}", code=3) from None
+    events = []
+    for ev in sim.events:
+        d = ev.data or {}
+        if ev.kind == "command_applied":
+            text = f"{d.get('kind')} {d.get('mode') or d.get('op')}" + (
+                f" {d.get('value_deg', 0.0):g} deg" if d.get("kind") in ("alpha", "beta", "bank")
+                else "") + f" ({d.get('origin') or 'script'})"
+        elif ev.kind == "end":
+            text = str(d.get("reason", ""))
+        else:
+            text = str(d.get("detail", ""))
+        events.append((ev.t_s, ev.kind, text))
+    return sim.flight.res, events
+
+
+def _csv_row(o: dict) -> dict:
+    """The scalar fields of a boost frame (vectors and the quaternion as _x/_y/_z columns)."""
+    row = {}
+    for k, v in o.items():
+        if isinstance(v, (list, tuple)):
+            for i, c in enumerate(v):
+                row[f"{k}_{'wxyz'[i] if len(v) == 4 else 'xyz'[i]}"] = c
+        elif v is not None and not isinstance(v, dict):
+            row[k] = v
+        else:
+            row[k] = ""
+    return row
 
 
 def verify_boost(docs: Path) -> bool:

@@ -13,7 +13,9 @@ def add_parser(sub) -> None:
         description="Subscribe to a server's state and events (or read a session file) and log "
         "the pilot's displays to rerun on the sim_time timeline: h-V corridor with the flown "
         "and predicted path, footprint map with the predicted landing point, attitude (3-D and "
-        "ADI), time series and events. Sinks can be combined.")
+        "ADI), time series and events; for a boost (martinsen_1968) the altitude-velocity "
+        "display, the ground track with the osculating orbit's predicted track, attitude, "
+        "time series and events. Sinks can be combined.")
     p.add_argument("--connect", metavar="EP", help=f"Zenoh endpoint of the server or a router "
                    f"(default {schema.DEFAULT_ENDPOINT})")
     p.add_argument("--id", metavar="NAME", help="sim id (default: the only server found)")
@@ -35,8 +37,8 @@ def add_parser(sub) -> None:
                    help="web viewer port (default 9090)")
     p.add_argument("--save", metavar="F.rrd", help="write a .rrd file")
     p.add_argument("--predict-every", type=float, metavar="S",
-                   help="predictor refresh: wall seconds live (default 3), sim seconds from a "
-                   "session (default 60)")
+                   help="predictor refresh: wall seconds live (default 3; boost 1), sim seconds "
+                   "from a session (default 60; boost 5)")
     p.add_argument("--display-every", type=float, default=0.5, metavar="S",
                    help="from a session: sim seconds between displays of the attitude, ADI, "
                    "h-V point and map position (default 0.5; the series get every frame)")
@@ -81,7 +83,10 @@ def panel(args) -> int:
     from instruments.logging_sinks import Sinks
     from instruments.models import FlightModel
 
-    def check_vehicle(scenario, where):
+    def check_vehicle(src, where):
+        if panel_mod.is_boost(src):         # no glider corridor: the boost panel needs none
+            return
+        scenario = src.scenario
         try:
             FlightModel.from_scenario(scenario)
         except ValueError as e:            # e.g. an NESC rigid body: no glider corridor
@@ -93,7 +98,7 @@ def panel(args) -> int:
     if args.session:
         from instruments.source import SessionSource
         src = SessionSource(args.session)
-        check_vehicle(src.scenario, args.session)
+        check_vehicle(src, args.session)
         if src.torn_bytes:
             say(f"panel: {args.session}: ignored a torn last record ({src.torn_bytes} bytes)")
         sinks = Sinks(save=args.save, spawn=args.spawn, viewer=args.viewer, web=args.web,
@@ -102,7 +107,7 @@ def panel(args) -> int:
         if sinks.web_url:
             say(f"panel: web viewer at {sinks.web_url}")
         try:
-            p = panel_mod.run_session(src, sinks, predict_every_s=args.predict_every or 60.0,
+            p = panel_mod.run_session(src, sinks, predict_every_s=args.predict_every,
                                       display_every_s=args.display_every,
                                       predict=not args.no_predict, until_s=args.until, log=say)
             c = p.counts
@@ -125,14 +130,14 @@ def panel(args) -> int:
     src = ZenohSource(args.connect, args.id, args.scenario)
     sinks = None
     try:
-        check_vehicle(src.scenario, f"udoftt/{src.sim_id}")
+        check_vehicle(src, f"udoftt/{src.sim_id}")
         sinks = Sinks(save=args.save, spawn=args.spawn, viewer=args.viewer, web=args.web,
                       web_bind=args.web_bind, grpc_port=args.grpc_port, web_port=args.web_port,
                       log=say)
         say(f"panel: watching udoftt/{src.sim_id} ({src.scenario.name})")
         if sinks.web_url:
             say(f"panel: web viewer at {sinks.web_url}")
-        p = panel_mod.run_live(src, sinks, predict_every_s=args.predict_every or 3.0,
+        p = panel_mod.run_live(src, sinks, predict_every_s=args.predict_every,
                                predict=not args.no_predict, exit_at_end=args.exit_at_end,
                                duration_s=args.duration, log=say)
         c = p.counts

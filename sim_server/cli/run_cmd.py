@@ -82,10 +82,12 @@ def run(args) -> int:
     from sim_server.cli.boost_run import is_boost, run_boost
 
     if is_boost(args.scenario):
-        if args.out or args.set or args.dt is not None or getattr(args, "script", None):
-            raise UserError(f"{args.scenario}: a boost scenario takes no --out, --set, --dt or "
-                            "--script in this build")
-        return run_boost(args.scenario)
+        if args.set or args.dt is not None:
+            raise UserError(f"{args.scenario}: a boost scenario takes no --set or --dt in this "
+                            "build (edit a copy of the scenario file)")
+        if args.every <= 0 or not math.isfinite(args.every):
+            raise UserError(f"--every: expected a positive number of seconds, got {args.every}")
+        return run_boost(args.scenario, getattr(args, "script", None), args.out, args.every)
 
     overrides = list(args.set)
     if args.dt is not None:
@@ -103,6 +105,10 @@ def run(args) -> int:
             script = read_script(args.script)      # a bad line: exit 2 before anything flies
         except ScriptError as e:
             raise UserError(str(e)) from None
+        for c in script.commands:
+            if c.kind == "mode" and c.mode not in Simulation.GUIDANCE_MODES:
+                raise UserError(f"{args.script}:{c.line}: mode {c.mode}: a re-entry flies "
+                                f"{' or '.join(Simulation.GUIDANCE_MODES)}")
     sc = load_scenario(args.scenario, overrides)
     doc = resolved_document(args.scenario, overrides)
     out = args.out
