@@ -12,8 +12,8 @@ schedule_command, outputs, events, snapshot/restore/reset, frame/epoch/t_s/ended
   orbit_achieved, out_of_fuel, no_attitude_control, guidance_mode, command_applied, end.
 
 Frame k is the state after k * steps_per_frame steps; time comes from integers. Commands are
-applied at frame boundaries and held over the steps that follow. Not yet wired into
-sim_server/simulation.py, the scenario loader or the server (see docs/validation/boost.md).
+applied at frame boundaries and held over the steps that follow. `udoftt serve boostNN`,
+`run boostNN --script/--out` and `replay` drive it (docs/validation/boost.md, "In the product").
 """
 from __future__ import annotations
 
