@@ -181,7 +181,7 @@ def boost_blueprint(av_x_range, av_y_range, orbit_y_range, eye_ned) -> rrb.Bluep
                            overrides={"/" + AV_FLOWN: _always_from_start(),
                                       "/" + AV_FLOWN_REL: _always_from_start(),
                                       "/" + AV_MARKERS: _always_from_start()})
-    gt = rrb.MapView(origin=GT, name=TITLE_GT, zoom=2.0,
+    gt = rrb.MapView(origin=GT, name=TITLE_GT, zoom=1.0,
                      overrides={"/" + GT_TRACK: _always_from_start()})
     att = rrb.Spatial3DView(origin=ATT, name=TITLE_ATT,
                             eye_controls=rrb.archetypes.EyeControls3D(

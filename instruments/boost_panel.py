@@ -76,7 +76,7 @@ class BoostPanel:
         lat_rad, inc_rad = math.radians(sc.lat_deg), math.radians(sc.inc_deg)
         az_rad = math.asin(max(-1.0, min(1.0, math.cos(inc_rad) / max(math.cos(lat_rad), 1e-9))))
         side_rad = az_rad + 0.5 * math.pi
-        eye_ned = (13.0 * math.cos(side_rad), 13.0 * math.sin(side_rad), -4.0)
+        eye_ned = (17.0 * math.cos(side_rad), 17.0 * math.sin(side_rad), -6.0)
         return bp.boost_blueprint(self.geom.x_range, self.geom.y_range,
                                   (-0.25 * apogee_alt_ft, 1.15 * apogee_alt_ft), eye_ned)
 
@@ -145,7 +145,7 @@ class BoostPanel:
             f"{s.get('stage', '?')} &nbsp; **guidance** {s.get('guidance_mode', '?')}",
             f"**h** {s['alt_ft']:,.0f} ft &nbsp; **V** {s['v_inertial_ft_s']:,.0f} ft/s inertial, "
             f"{s['v_rel_ft_s']:,.0f} rel &nbsp; **gamma** {s['gamma_deg']:+.2f} deg",
-            f"**\\|V_go\\|** " + (f"{vgo:,.1f} ft/s" if vgo is not None else "(before the perigee "
+            "**\\|V_go\\|** " + (f"{vgo:,.1f} ft/s" if vgo is not None else "(before the perigee "
                                   "radius)") +
             f" &nbsp; **thrust** {s['thrust_lb']:,.0f} lb &nbsp; **weight** {s['weight_lb']:,.0f} lb",
             f"**osculating** a {s['orbit_a_ft']:,.0f} ft ({sc.a_ft:,.0f}), e {s['orbit_e']:.4f} "

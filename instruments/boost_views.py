@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import rerun as rr
 
-from instruments import attitude, views
+from instruments import attitude, geo, views
 from instruments import blueprint as bp
 from sim_server.boost import orbital
 
@@ -95,9 +95,9 @@ def log_static(geom: AVGeometry, lat0_deg: float, lon0_deg: float, site: str) ->
     rr.log(f"{bp.AV_GUIDES}/target", rr.Points2D(
         tp, colors=[C_TARGET], radii=ui(7.0),
         labels=[f"target V_p {geom.perigee_speed_ft_s:,.0f}"], show_labels=True), static=True)
-    # between the flown path (crosses at ~15,000 ft/s) and the circular-speed line (~25,000)
+    # under the line, between the flown path (crosses at ~15,000 ft/s) and the circular speed
     rr.log(f"{bp.AV_GUIDES}/perigee_label", rr.Points2D(
-        [[0.64 * x_max, tp[0, 1] - 0.8]], radii=0.01, colors=[C_PERIGEE],
+        [[0.64 * x_max, tp[0, 1] + 0.9]], radii=0.01, colors=[C_PERIGEE],
         labels=[f"perigee {geom.perigee_alt_ft:,.0f} ft"]), static=True)
     # legend in the empty top-left corner (high up at low speed is never flown)
     legend = [("flown, V inertial", C_FLOWN, 1.5), ("flown, V rel", C_FLOWN_REL, 1.2),
@@ -133,8 +133,9 @@ def log_static(geom: AVGeometry, lat0_deg: float, lon0_deg: float, site: str) ->
            static=True)
     rr.log(f"{bp.AV_AXES}/labels", rr.Points2D(tick_pts, labels=tick_txt, radii=0.01,
                                                colors=[C_AXES]), static=True)
-    # ground track: graticule (offline there are no tiles) and the launch site
-    rr.log(bp.GT_GRATICULE, rr.GeoLineStrings(lat_lon=_graticule_about(lon0_deg), radii=ui(0.6),
+    # ground track: a whole-world graticule (offline there are no tiles; an orbit's track
+    # spans every longitude, and the view is zoomed out to show it) and the launch site
+    rr.log(bp.GT_GRATICULE, rr.GeoLineStrings(lat_lon=geo.graticule(), radii=ui(0.6),
                                               colors=[(110, 110, 110)]), static=True)
     rr.log(bp.GT_SITE, rr.GeoPoints(lat_lon=[[lat0_deg, lon0_deg]], radii=ui(6.0),
                                     colors=[(0, 200, 0)]), static=True)
@@ -158,27 +159,6 @@ def log_static(geom: AVGeometry, lat0_deg: float, lon0_deg: float, site: str) ->
     for ent, items in bp.BOOST_ANGLES.items():
         rr.log(ent, rr.SeriesLines(names=[n for n, _k, _c in items],
                                    colors=[c for _n, _k, c in items]), static=True)
-
-
-def _graticule_about(lon0_deg: float, half_width_deg: float = 120.0):
-    """10-degree graticule over the longitudes within half_width of the launch site: the map
-    view centres on its data's bounds, and a whole-world graticule would centre it on
-    longitude 0, the launch site at the tile's edge."""
-    lon0 = 10.0 * round(lon0_deg / 10.0)
-    lines = []
-    lons = np.linspace(lon0 - half_width_deg, lon0 + half_width_deg, 49)
-    for la in np.arange(-80.0, 80.0 + 1e-9, 10.0):
-        lines.append(np.column_stack([np.full_like(lons, la), lons]))
-    lats = np.linspace(-80.0, 80.0, 33)
-    for lo in np.arange(lon0 - half_width_deg, lon0 + half_width_deg + 1e-9, 10.0):
-        lines.append(np.column_stack([lats, np.full_like(lats, lo)]))
-    # rerun wants longitudes within [-180, 180]: wrap and split where a line crosses 180
-    out = []
-    for ln in lines:
-        ln = ln.copy()
-        ln[:, 1] = (ln[:, 1] + 180.0) % 360.0 - 180.0
-        out += views._split_dateline(ln)
-    return out
 
 
 # ----- batched time series -------------------------------------------------------------------
@@ -254,8 +234,13 @@ WARN = {"limit_qbar", "limit_heating", "limit_load_factor", "clock_slip", "out_o
 def event_text(e: dict) -> str:
     """views.event_text plus the boost's details (staging, perigee radius, orbit)."""
     data = e.get("data") or {}
-    text = views.event_text(e)
     kind = e.get("kind", "")
+    if kind == "command_applied" and data.get("kind") in ("mode", "abort"):
+        # a mode command carries no angle: name the mode, not "set 0 deg"
+        what = data.get("mode") or data.get("kind")
+        return (f"t {e.get('t_s', 0.0):8.1f} s  {kind}: {data.get('kind')} {what} "
+                f"({data.get('origin') or 'scenario'})")
+    text = views.event_text(e)
     if kind == "end" and "a_ft" in data:
         text += (f" a {data['a_ft']:,.0f} ft, e {data.get('e', float('nan')):.5f}, "
                  f"i {data.get('i_deg', float('nan')):.4f} deg, |V_go| "

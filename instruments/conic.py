@@ -62,8 +62,9 @@ def propagate(r0, v0, dt_s, mu: float, iterations: int = 80):
     ellipse = alpha > 1e-14 / rn
     sign = np.where(dt < 0.0, -1.0, 1.0)
     t = np.abs(dt)
-    # an ellipse repeats: solve within one period, where chi lies in [0, 2 pi / sqrt(alpha)),
-    # and add the whole turns back afterwards (chi advances 2 pi / sqrt(alpha) per period)
+    # an ellipse repeats: drop whole periods and solve within one, where chi lies in
+    # [0, 2 pi / sqrt(alpha)) (chi advances by that much per period); this keeps the bracket
+    # finite and the Stumpff arguments small
     if ellipse:
         per = 2.0 * math.pi / math.sqrt(mu * alpha ** 3)
         turns = np.floor(t / per)

@@ -83,3 +83,21 @@ def test_run_boost_csv_has_a_row_per_second(tmp_path):
         assert col in head
     t = [float(r.split(",")[0]) for r in lines[1:]]
     assert t[:3] == [0.0, 10.0, 20.0] and t[-1] == pytest.approx(215.82)
+
+
+@pytest.mark.slow
+def test_demo_boost_flies_the_takeover_with_the_panel(tmp_path):
+    from server_harness import free_port
+
+    out = tmp_path / "demo"
+    p = subprocess.run([sys.executable, "-m", "sim_server", "demo", "boost", "--speed", "10",
+                        "--listen", f"tcp/127.0.0.1:{free_port()}", "--grpc-port",
+                        str(free_port()), "--web-port", str(free_port()), "--out", str(out)],
+                       cwd=REPO, capture_output=True, text=True, timeout=240)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    assert "achieved a 30,669,582 ft (-0.099 %)" in p.stdout
+    assert "applied (t 95.00 s, frame 9500): mode auto by demo-script" in p.stdout
+    sessions = list((out / "sessions").glob("*.msgpack"))
+    assert len(sessions) == 1 and (out / "boost01.rrd").stat().st_size > 100_000
+    r = udoftt("replay", str(sessions[0]), "--verify")
+    assert r.returncode == 0, r.stdout + r.stderr

@@ -4,6 +4,8 @@ Starts a server on Case III (flown as `case2` plus the console's scripted 185 s 
 product.md's contract says), the scripted console and the panel with the web viewer; prints
 the viewer's URL; waits for the flight to end; prints the Table 5.1 summary and where the
 session and the .rrd were saved. Every part is a separate process, as in a real installation.
+`udoftt demo boost` does the same for Martinsen's trajectory 1 with a console takeover
+(scenarios/scripts/boost_takeover.script) and prints the achieved orbit.
 """
 from __future__ import annotations
 
@@ -20,16 +22,27 @@ def add_parser(sub) -> None:
     p = sub.add_parser("demo", help="server + scripted console + panel (web viewer) on Case III",
                        description="Fly Case III in a few minutes: a server, the scripted console "
                        "and the rerun panel (web viewer); save the session and the .rrd; print "
-                       "the Table 5.1 summary.")
-    p.add_argument("--speed", default="10", metavar="X",
-                   help="speed factor (default 10: Case III's 2,149 s take about 3.6 minutes; "
-                   "with the panel beside it, 20x already overloads two cores)")
+                       "the Table 5.1 summary. `demo boost`: Martinsen's boost to orbit with a "
+                       "console takeover; prints the achieved orbit.")
+    p.add_argument("what", nargs="?", default="reentry", choices=sorted(DEMOS),
+                   help="reentry (default): Case III; boost: trajectory 1 with a takeover")
+    p.add_argument("--speed", default=None, metavar="X",
+                   help="speed factor (default 10 for re-entry: Case III's 2,149 s take about "
+                   "3.6 minutes, and with the panel beside it 20x already overloads two cores; "
+                   "2 for the boost's 216 s)")
     p.add_argument("--listen", default=schema.DEFAULT_ENDPOINT, metavar="EP")
     p.add_argument("--web-bind", default="127.0.0.1", metavar="ADDR",
                    help="address for the web viewer and rerun gRPC (default loopback)")
     p.add_argument("--out", default="demo", metavar="DIR", help="where to save the session and .rrd")
     p.add_argument("--no-panel", action="store_true", help="skip the panel")
+    p.add_argument("--grpc-port", default="9876", metavar="PORT", help="the panel's rerun gRPC port")
+    p.add_argument("--web-port", default="9090", metavar="PORT", help="the panel's web viewer port")
     p.set_defaults(func=run)
+
+
+# what each demo flies: (served scenario, script, .rrd name, speed)
+DEMOS = {"reentry": ("case2", "case3.script", "case3.rrd", "10"),
+         "boost": ("boost01", "boost_takeover.script", "boost01.rrd", "2")}
 
 
 def _udoftt(*args):
@@ -58,11 +71,13 @@ def run(args) -> int:
     from sim_server.cli.errors import UserError
     from sim_server.cli.serve_cmd import _speed
 
+    scenario, script_name, rrd_name, default_speed = DEMOS[args.what]
+    args.speed = args.speed or default_speed
     _speed(args.speed)
     os.makedirs(args.out, exist_ok=True)
     sessions = os.path.join(args.out, "sessions")
-    rrd = os.path.join(args.out, "case3.rrd")
-    script = _script_path()
+    rrd = os.path.join(args.out, rrd_name)
+    script = _script_path(script_name)
     sim_id = "demo"
     # clients connect to loopback even when the server listens on all interfaces (Docker)
     connect = args.listen.replace("0.0.0.0", "127.0.0.1").replace("[::]", "[::1]")
@@ -78,7 +93,7 @@ def run(args) -> int:
             except subprocess.TimeoutExpired:
                 p.kill()
 
-    server = subprocess.Popen(_udoftt("serve", "case2", "--id", sim_id, "--listen", args.listen,
+    server = subprocess.Popen(_udoftt("serve", scenario, "--id", sim_id, "--listen", args.listen,
                                       "--speed", args.speed, "--paused", "--exit-at-end",
                                       "--sessions-dir", sessions))
     procs.append(server)
@@ -89,7 +104,9 @@ def run(args) -> int:
             raise UserError(f"demo: the server could not start on {args.listen} (see above)", 3)
         if not args.no_panel:
             panel = subprocess.Popen(_udoftt("panel", "--connect", connect, "--id", sim_id,
-                                             "--web", "--web-bind", args.web_bind, "--save", rrd))
+                                             "--web", "--web-bind", args.web_bind, "--save", rrd,
+                                             "--grpc-port", args.grpc_port,
+                                             "--web-port", args.web_port))
             procs.append(panel)
             time.sleep(3.0)        # the panel subscribes before the flight starts
             if panel.poll() is not None:
@@ -116,7 +133,7 @@ def run(args) -> int:
     if not files:
         raise UserError("demo: no session was recorded", 3)
     session_path = os.path.join(sessions, files[-1])
-    _summary(session_path)
+    (_boost_summary if args.what == "boost" else _summary)(session_path)
     print(f"\nsession: {session_path}")
     if not args.no_panel:
         print(f"panel recording: {rrd} (open it with: rerun {rrd})")
@@ -126,11 +143,38 @@ def run(args) -> int:
     return 0
 
 
-def _script_path() -> str:
+def _script_path(name: str) -> str:
     from sim_server.scenario.loader import shipped_scenarios_dir
 
-    d = shipped_scenarios_dir()
-    return str(d / "scripts" / "case3.script")
+    return str(shipped_scenarios_dir() / "scripts" / name)
+
+
+def _boost_summary(path: str) -> None:
+    import math
+
+    from sim_server.session.reader import read_session
+
+    s = read_session(path)
+    doc = s.header.get("scenario_doc") or {}
+    print("\nBoost, trajectory 1 (events):")
+    for e in s.of_type("event"):
+        if e.get("kind") in ("command_applied", "no_attitude_control"):
+            continue
+        d = e.get("data") or {}
+        print(f"{e.get('t_s', 0.0):10.2f} s  {e.get('kind')}"
+              + (f": {d['detail']}" if d.get("detail") else ""))
+    end = [e for e in s.of_type("event") if e.get("kind") == "end"]
+    if end and end[-1]["data"].get("reason") == "orbit":
+        d = end[-1]["data"]
+        from sim_server.units import parse_quantity
+        a_t = parse_quantity(doc["target"]["semimajor_axis"], "length")
+        e_t = doc["target"]["eccentricity"]
+        i_t = math.degrees(parse_quantity(doc["target"]["inclination"], "angle"))
+        print(f"achieved a {d['a_ft']:,.0f} ft ({100 * (d['a_ft'] / a_t - 1):+.3f} %), e "
+              f"{d['e']:.5f} ({d['e'] - e_t:+.5f}), i {d['i_deg']:.4f} deg "
+              f"({d['i_deg'] - i_t:+.4f}); |V_go| at cut-off {d['vgo_ft_s']:.2f} ft/s")
+    else:
+        print(f"no orbit: {end[-1]['data'].get('reason') if end else 'the flight did not end'}")
 
 
 def _summary(path: str) -> None:
