@@ -275,8 +275,10 @@ def event_text(e: dict) -> str:
     if kind in ("first_altitude_minimum", "first_altitude_maximum"):
         bits.append(f"h {data.get('alt_ft', float('nan')):,.0f} ft, V {data.get('v_rel_ft_s', float('nan')):,.0f} ft/s")
     elif kind == "command_applied":
-        bits.append(f"{data.get('kind')} {data.get('op')} {data.get('value_deg', 0.0):g} deg "
-                    f"({data.get('origin') or 'scenario'})")
+        what = (f"mode {data.get('mode')}" if data.get("kind") == "mode" else "abort"
+                if data.get("kind") == "abort" else
+                f"{data.get('kind')} {data.get('op')} {data.get('value_deg', 0.0):g} deg")
+        bits.append(f"{what} ({data.get('origin') or 'scenario'})")
     elif kind.startswith("limit_"):
         bits.append("above" if data.get("above") else "back below")
     elif kind == "end":

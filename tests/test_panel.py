@@ -276,3 +276,15 @@ def test_web_viewer_shows_the_panel(case3_session, tmp_path):
             proc.wait()
         if proc.stdout:
             proc.stdout.close()
+
+
+def test_event_text_names_mode_commands():
+    from instruments.views import event_text
+
+    mode = {"kind": "command_applied", "t_s": 183.0,
+            "data": {"kind": "mode", "op": "set", "mode": "gamma_hold", "value_deg": 0.0,
+                     "origin": "coach"}}
+    assert event_text(mode).endswith("command_applied: mode gamma_hold (coach)")
+    bank = {"kind": "command_applied", "t_s": 185.0,
+            "data": {"kind": "bank", "op": "set", "value_deg": 45.0, "origin": "pilot"}}
+    assert event_text(bank).endswith("command_applied: bank set 45 deg (pilot)")
