@@ -2,7 +2,6 @@
 import csv
 import os
 
-import msgpack
 
 from conftest import udoftt
 from sim_server.session.reader import read_session

@@ -11,7 +11,6 @@ import collections
 import math
 import os
 import re
-import shutil
 import subprocess
 import sys
 import time
@@ -25,6 +24,7 @@ from instruments import blueprint as bp
 from instruments.logging_sinks import rerun_cli
 from sim_server.session.reader import read_session
 from tests.conftest import REPO, udoftt
+from tests import web_viewer
 from tests.server_harness import ServerProcess, free_port
 
 DISPLAY_EVERY, PREDICT_EVERY = 1.0, 100.0
@@ -192,90 +192,42 @@ def test_live_panel_over_zenoh(tmp_path):
 
 OCR_TITLES = ["corridor", "footprint", "attitude", "indicator", "angles", "events", "readout",
               "altitude", "velocity", "flight", "dynamic", "heating", "load", "mach", "range"]
-BROWSER_ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-                "--disable-background-networking", "--disable-dev-shm-usage"]
-
-
-def _colour_pixels(rgb, colour, tol=40):
-    return int((np.abs(rgb - np.array(colour)).sum(-1) <= tol).sum())
 
 
 @pytest.mark.slow
 def test_web_viewer_shows_the_panel(case3_session, tmp_path):
-    from PIL import Image
     from playwright.sync_api import sync_playwright
 
     from instruments import views
-    chromium = shutil.which("chromium") or "/usr/bin/chromium"
-    assert os.path.exists(chromium), "apt-get install -y chromium tesseract-ocr"
-    assert shutil.which("tesseract"), "apt-get install -y tesseract-ocr"
-    gport, wport = free_port(), free_port()
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "sim_server", "panel", "--session", str(case3_session), "--web",
-         "--grpc-port", str(gport), "--web-port", str(wport), "--until", "700",
-         "--display-every", "1", "--predict-every", "100", "--serve-for", "300"],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=REPO)
     out_dir = os.environ.get("PANEL_SCREENSHOT_DIR") or str(tmp_path)
     png = os.path.join(out_dir, "panel.png")
-    try:
-        url, lines = None, []
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline:
-            line = proc.stdout.readline()
-            if not line:
-                break
-            lines.append(line)
-            m = re.search(r"web viewer at (\S+)", line)
-            if m:
-                url = m.group(1)
-            if "serving the web viewer" in line:
-                break
-        assert url and url.startswith("http://127.0.0.1:"), "".join(lines)
+    with web_viewer.web_panel("--session", str(case3_session), "--until", "700",
+                              "--display-every", "1", "--predict-every", "100") as (url, gport):
         assert urllib.parse.quote(f"rerun+http://127.0.0.1:{gport}/proxy", safe="") in url
         with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=chromium, args=BROWSER_ARGS, headless=True)
-            page = browser.new_page(viewport={"width": 1600, "height": 1000})
-            page.route("**/*", lambda r: r.continue_() if urllib.parse.urlparse(r.request.url).hostname
-                       in ("127.0.0.1", "localhost") else r.abort())
             t0 = time.monotonic()
-            page.goto(url + "&renderer=webgl&persist=0", wait_until="load")
-            page.wait_for_selector("#the_canvas_id.visible", timeout=60_000)
+            browser, page = web_viewer.open_viewer(p, url)
             while True:          # wait for content: corridor, flown path, footprint drawn
-                page.screenshot(path=png)
-                rgb = np.asarray(Image.open(png).convert("RGB")).astype(int)
-                seen = {name: _colour_pixels(rgb, col) for name, col in
+                rgb = web_viewer.screenshot_rgb(page, png)
+                seen = {name: web_viewer.colour_pixels(rgb, col) for name, col in
                         (("heating", views.CORRIDOR_STYLE["heating"][0]),
                          ("flown", views.C_FLOWN), ("footprint", (0, 230, 120)))}
                 if rgb.std() > 20 and min(seen.values()) > 150:
                     break
                 assert time.monotonic() - t0 < 150, f"the panel never drew: {seen}"
                 time.sleep(1.0)
-            # OCR of the 2x upscaled screenshot (egui text is small); the viewer keeps
-            # streaming for a while, so read up to four screenshots and pool the words
+            # the viewer keeps streaming for a while: read up to four screenshots, pool words
             words, missing = "", OCR_TITLES
             for _ in range(4):
                 time.sleep(3.0)
                 page.screenshot(path=png)
-                big = Image.open(png).convert("L")
-                big = big.resize((big.width * 2, big.height * 2), Image.LANCZOS)
-                big.save(tmp_path / "ocr.png")
-                words += subprocess.run(["tesseract", str(tmp_path / "ocr.png"), "-", "--psm", "11"],
-                                        capture_output=True, text=True, timeout=300).stdout.lower()
+                words += web_viewer.ocr_words(png, tmp_path)
                 missing = [t for t in OCR_TITLES if t not in words]
                 if not missing:
                     break
             browser.close()
-        assert not missing, (missing, words[:3000])
-        assert os.path.getsize(png) < 400_000
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-        if proc.stdout:
-            proc.stdout.close()
+    assert not missing, (missing, words[:3000])
+    assert os.path.getsize(png) < 400_000
 
 
 def test_event_text_names_mode_commands():

@@ -18,7 +18,6 @@ import shutil
 import subprocess
 import sys
 import time
-import urllib.parse
 
 import msgpack
 import numpy as np
@@ -31,6 +30,7 @@ from sim_server.boost import orbital
 from sim_server.boost import scenario as boost_scenario
 from sim_server.session.reader import read_session
 from tests.conftest import REPO, udoftt
+from tests import web_viewer
 from tests.server_harness import ServerProcess, free_port
 
 DISPLAY_EVERY, PREDICT_EVERY = 1.0, 10.0
@@ -217,63 +217,29 @@ def test_live_boost_panel_over_zenoh(tmp_path):
 # ----- (c) the web viewer ----------------------------------------------------------------------
 OCR_TITLES = ["altitude-velocity", "ground", "attitude", "indicator", "angles", "events",
               "readout", "velocity", "dynamic", "mach", "thrust", "nozzles", "perigee"]
-BROWSER_ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-                "--disable-background-networking", "--disable-dev-shm-usage"]
-
-
-def _colour_pixels(rgb, colour, tol=40):
-    return int((np.abs(rgb - np.array(colour)).sum(-1) <= tol).sum())
 
 
 @pytest.mark.slow
 def test_web_viewer_shows_the_boost_panel(boost_session, tmp_path):
     """The whole flight to cut-off in the web viewer; PANEL_SCREENSHOT_DIR=docs keeps the
     picture (docs/panel_boost.png)."""
-    from PIL import Image
     from playwright.sync_api import sync_playwright
 
-    chromium = shutil.which("chromium") or "/usr/bin/chromium"
-    assert os.path.exists(chromium), "apt-get install -y chromium tesseract-ocr"
-    assert shutil.which("tesseract"), "apt-get install -y tesseract-ocr"
-    gport, wport = free_port(), free_port()
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "sim_server", "panel", "--session", str(boost_session), "--web",
-         "--grpc-port", str(gport), "--web-port", str(wport), "--display-every", "1",
-         "--predict-every", "10", "--serve-for", "300"],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=REPO)
     out_dir = os.environ.get("PANEL_SCREENSHOT_DIR") or str(tmp_path)
     png = os.path.join(out_dir, "panel_boost.png")
     shot = str(tmp_path / "shot.png")
-    try:
-        url, lines = None, []
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline:
-            line = proc.stdout.readline()
-            if not line:
-                break
-            lines.append(line)
-            m = re.search(r"web viewer at (\S+)", line)
-            if m:
-                url = m.group(1)
-            if "serving the web viewer" in line:
-                break
-        assert url and url.startswith("http://127.0.0.1:"), "".join(lines)
+    with web_viewer.web_panel("--session", str(boost_session), "--display-every", "1",
+                              "--predict-every", "10") as (url, _gport):
         with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=chromium, args=BROWSER_ARGS, headless=True)
-            page = browser.new_page(viewport={"width": 1600, "height": 1000})
-            page.route("**/*", lambda r: r.continue_() if urllib.parse.urlparse(r.request.url).hostname
-                       in ("127.0.0.1", "localhost") else r.abort())
             t0 = time.monotonic()
-            page.goto(url + "&renderer=webgl&persist=0", wait_until="load")
-            page.wait_for_selector("#the_canvas_id.visible", timeout=60_000)
+            browser, page = web_viewer.open_viewer(p, url)
             # wait for the whole flight: the flown trail, the achieved orbit's track and the
             # target marker drawn, and the picture steady (the viewer is still ingesting while
             # it changes)
             prev = None
             while True:
-                page.screenshot(path=shot)
-                rgb = np.asarray(Image.open(shot).convert("RGB")).astype(int)
-                seen = {name: _colour_pixels(rgb, col) for name, col in
+                rgb = web_viewer.screenshot_rgb(page, shot)
+                seen = {name: web_viewer.colour_pixels(rgb, col) for name, col in
                         (("flown", boost_views.C_FLOWN), ("orbit", boost_views.C_ORBIT),
                          ("target", boost_views.C_TARGET))}
                 steady = prev is not None and (np.abs(rgb - prev).sum(-1) > 30).mean() < 0.001
@@ -283,24 +249,11 @@ def test_web_viewer_shows_the_boost_panel(boost_session, tmp_path):
                 prev = rgb
                 time.sleep(0.5)
             shutil.copyfile(shot, png)
-            big = Image.open(shot).convert("L")
-            big = big.resize((big.width * 2, big.height * 2), Image.LANCZOS)
-            big.save(tmp_path / "ocr.png")
-            words = subprocess.run(["tesseract", str(tmp_path / "ocr.png"), "-", "--psm", "11"],
-                                   capture_output=True, text=True, timeout=300).stdout.lower()
+            words = web_viewer.ocr_words(shot, tmp_path)
             browser.close()
-        missing = [t for t in OCR_TITLES if t not in words]
-        assert not missing, (missing, words[:3000])
-        assert os.path.getsize(png) < 400_000
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-        if proc.stdout:
-            proc.stdout.close()
+    missing = [t for t in OCR_TITLES if t not in words]
+    assert not missing, (missing, words[:3000])
+    assert os.path.getsize(png) < 400_000
 
 
 # ----- (d) the two-body propagation ------------------------------------------------------------

@@ -1,8 +1,6 @@
 """The real-time server: a real subprocess, real Zenoh on loopback, real session files."""
 from __future__ import annotations
 
-import math
-import os
 import signal
 import time
 

@@ -72,10 +72,9 @@ def run_boost(name_or_path: str, script_path: str | None = None, out: str | None
 def _fly_core(name_or_path, script, out, every_s):
     """(BoostResult, printable events) of a flight through BoostSimulation, with the script
     fed at frame boundaries and the session or CSV written as it flies."""
-    import csv
     import sys
 
-    from sim_server import schema
+    from sim_server import fast_time, schema
     from sim_server.boost.serving import served_boost
     from sim_server.cli.errors import UserError
 
@@ -88,32 +87,14 @@ def _fly_core(name_or_path, script, out, every_s):
                                             extra={"vehicle": schema.VEHICLE_BOOST})
         except OSError as e:
             raise UserError(f"--out {out}: {e.strerror}", code=3) from None
-    feeder = None
-    if script is not None:
-        from sim_server.script import FastTimeScript
-        feeder = FastTimeScript(sim, script, warn=lambda m: print(m, file=sys.stderr))
-        feeder.at_boundary()
-    rows = [_csv_row(sim.outputs())] if out and out.endswith(".csv") else []
-    next_t = every_s
-    while sim.step_frame():
-        if feeder is not None:
-            feeder.at_boundary()
-        if recorder is not None:
-            recorder.after_frame(sim)
-        if rows and sim.t_s >= next_t - 1e-9:
-            rows.append(_csv_row(sim.outputs()))
-            while next_t <= sim.t_s + 1e-9:
-                next_t += every_s
-    if recorder is not None:
-        recorder.after_frame(sim)
-        recorder.close(sim)
+    rows: list[dict] = []
+    sample = ((lambda sim: rows.append(_csv_row(sim.outputs())))
+              if out and out.endswith(".csv") else None)
+    fast_time.fly(sim, script=script, recorder=recorder, sample=sample, every_s=every_s,
+                  warn=lambda m: print(m, file=sys.stderr))
     if rows:
-        rows.append(_csv_row(sim.outputs()))
         try:
-            with open(out, "w", newline="") as fh:
-                w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
-                w.writeheader()
-                w.writerows(rows)
+            fast_time.write_csv(out, rows)
         except OSError as e:
             raise UserError(f"--out {out}: {e.strerror}", code=3) from None
     events = []

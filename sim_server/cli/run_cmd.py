@@ -1,10 +1,10 @@
 """`udoftt run SCENARIO`: fly as fast as possible and print the Table 5.1 event table."""
 from __future__ import annotations
 
-import csv
 import math
 import sys
 
+from sim_server import fast_time
 from sim_server.scenario.loader import load_scenario, resolved_document
 from sim_server.scenario.model import GenericVehicle
 from sim_server.simulation import Simulation
@@ -128,34 +128,13 @@ def run(args) -> int:
             recorder = SessionWriter.create(out, sc, sim, driver="run", doc=doc)
         except OSError as e:
             raise UserError(f"--out {out}: {e.strerror}", code=3) from None
-    feeder = None
-    if script is not None:
-        from sim_server.script import FastTimeScript
-        feeder = FastTimeScript(sim, script, warn=lambda m: print(m, file=sys.stderr))
-        feeder.at_boundary()
-    rows = []
-    if out and out.endswith(".csv"):
-        rows.append(_csv_row(sim))
-    next_t = args.every
-    while sim.step_frame():
-        if feeder is not None:
-            feeder.at_boundary()
-        if recorder is not None:
-            recorder.after_frame(sim)
-        if rows and sim.t_s >= next_t - 1e-9:
-            rows.append(_csv_row(sim))
-            while next_t <= sim.t_s + 1e-9:
-                next_t += args.every
-    if recorder is not None:
-        recorder.after_frame(sim)
-        recorder.close(sim)
+    rows: list[dict] = []
+    sample = (lambda sim: rows.append(_csv_row(sim))) if out and out.endswith(".csv") else None
+    fast_time.fly(sim, script=script, recorder=recorder, sample=sample, every_s=args.every,
+                  warn=lambda m: print(m, file=sys.stderr))
     if rows:
-        rows.append(_csv_row(sim))
         try:
-            with open(out, "w", newline="") as fh:
-                w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()), extrasaction="ignore")
-                w.writeheader()
-                w.writerows(rows)
+            fast_time.write_csv(out, rows)
         except OSError as e:
             raise UserError(f"--out {out}: {e.strerror}", code=3) from None
 

@@ -1,7 +1,6 @@
 """`udoftt serve`, `udoftt router` and `udoftt sessions`."""
 from __future__ import annotations
 
-import datetime as _dt
 import math
 import os
 import sys
