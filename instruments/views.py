@@ -16,6 +16,8 @@ from instruments import blueprint as bp
 C_FLOWN = (220, 0, 140)         # visible on the light and the dark theme
 C_CURRENT = (255, 60, 60)
 C_PRED = (255, 150, 0)
+C_ADI_LINE = (140, 140, 140)
+C_ADI_TEXT = (235, 130, 0)
 CORRIDOR_STYLE = {      # name -> (colour, width)
     "glide_clmax": ((80, 160, 255), 1.6),
     "glide_alpha": ((0, 220, 255), 1.6),
@@ -127,13 +129,14 @@ def log_attitude_static(mesh) -> None:
            static=True)
     # ADI frame
     ring, ticks, aircraft, tape = attitude.adi_frame()
-    rr.log(f"{bp.ADI_FRAME}/ring", rr.LineStrips2D([ring], colors=[(200, 200, 200)],
+    # mid greys and amber text: readable on the viewer's light and dark themes alike
+    rr.log(f"{bp.ADI_FRAME}/ring", rr.LineStrips2D([ring], colors=[C_ADI_LINE],
                                                    radii=rr.Radius.ui_points(1.5)), static=True)
-    rr.log(f"{bp.ADI_FRAME}/ticks", rr.LineStrips2D(ticks, colors=[(230, 230, 230)],
+    rr.log(f"{bp.ADI_FRAME}/ticks", rr.LineStrips2D(ticks, colors=[C_ADI_LINE],
                                                     radii=rr.Radius.ui_points(1.5)), static=True)
     rr.log(f"{bp.ADI_FRAME}/aircraft", rr.LineStrips2D(aircraft, colors=[(255, 200, 0)],
                                                        radii=rr.Radius.ui_points(2.5)), static=True)
-    rr.log(f"{bp.ADI_FRAME}/tape", rr.LineStrips2D(tape, colors=[(200, 200, 200)],
+    rr.log(f"{bp.ADI_FRAME}/tape", rr.LineStrips2D(tape, colors=[C_ADI_LINE],
                                                    radii=rr.Radius.ui_points(1.0)), static=True)
 
 
@@ -163,18 +166,18 @@ def log_attitude_styles() -> None:
     ui = rr.Radius.ui_points
     rr.log(bp.ATT_VELOCITY, rr.Arrows3D.from_fields(colors=[(255, 120, 0)], labels=["V rel"],
                                                     radii=0.05), static=True)
-    white = [(230, 230, 230)]
+    lines, text = [C_ADI_LINE], [C_ADI_TEXT]
     rr.log(bp.ADI_HORIZON, rr.LineStrips2D.from_fields(colors=[(80, 170, 255)], radii=ui(2.5)),
            static=True)
-    rr.log(bp.ADI_LADDER, rr.LineStrips2D.from_fields(colors=white, radii=ui(1.0)), static=True)
+    rr.log(bp.ADI_LADDER, rr.LineStrips2D.from_fields(colors=lines, radii=ui(1.0)), static=True)
     rr.log(bp.ADI_BANK_POINTER, rr.LineStrips2D.from_fields(colors=[(255, 200, 0)], radii=ui(2.0)),
            static=True)
-    rr.log(bp.ADI_TAPE, rr.LineStrips2D.from_fields(colors=white, radii=ui(1.0)), static=True)
+    rr.log(bp.ADI_TAPE, rr.LineStrips2D.from_fields(colors=lines, radii=ui(1.0)), static=True)
     for ent in (bp.ADI_LADDER_LABELS, bp.ADI_TAPE_LABELS, bp.ADI_READOUT):
-        rr.log(ent, rr.Points2D.from_fields(colors=white, radii=0.01), static=True)
+        rr.log(ent, rr.Points2D.from_fields(colors=text, radii=0.01), static=True)
 
 
-_READOUT_XY = np.array([[-110.0, 125.0], [30.0, 125.0], [-110.0, 142.0], [30.0, 142.0]])
+_READOUT_XY = np.array([[-65.0, 125.0], [55.0, 125.0], [-65.0, 142.0], [55.0, 142.0]])
 
 
 def _no_nan(seg):
