@@ -15,6 +15,7 @@ from sim_server import schema
 from sim_server.boost.serving import BoostModelOptions
 from sim_server.commands import PendingCommand
 from sim_server.scenario.loader import scenario_from_dict
+from sim_server.scenario.set_items import apply_set_items
 from sim_server.session.format import NOT_COMPARED, SessionError
 from sim_server.session.reader import Session
 from sim_server.session.writer import _plain
@@ -44,26 +45,10 @@ class ReplayResult:
 
 def _apply_overrides(doc: dict, overrides) -> dict:
     """`--set key=value` on the recorded document (to perturb a model constant)."""
-    import copy
-    import tomllib
-
-    doc = copy.deepcopy(doc)
-    for item in overrides or ():
-        if "=" not in item:
-            raise SessionError(f"--set {item!r}: expected KEY=VALUE")
-        k, v = item.split("=", 1)
-        try:
-            value = tomllib.loads(f"v = {v}")["v"]
-        except tomllib.TOMLDecodeError:
-            value = v
-        node = doc
-        parts = k.strip().split(".")
-        for p in parts[:-1]:
-            node = node.setdefault(p, {})
-            if not isinstance(node, dict):
-                raise SessionError(f"--set {k}: {p} is not a table")
-        node[parts[-1]] = value
-    return doc
+    try:
+        return apply_set_items(doc, overrides)
+    except ValueError as e:
+        raise SessionError(str(e)) from None
 
 
 def is_boost_session(session: Session) -> bool:

@@ -101,3 +101,22 @@ def test_demo_boost_flies_the_takeover_with_the_panel(tmp_path):
     assert len(sessions) == 1 and (out / "boost01.rrd").stat().st_size > 100_000
     r = udoftt("replay", str(sessions[0]), "--verify")
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_set_perturbs_a_boost_and_bad_keys_are_refused(tmp_path):
+    out = tmp_path / "wn.msgpack"
+    p = udoftt("run", "boost01", "--set", 'autopilot.wn="2.0 rad/s"', "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    assert "cut-off at 215.76 s" in p.stdout          # nominal 215.82 s with wn = 2.2 rad/s
+    s = read_session(str(out))
+    assert s.header["scenario_doc"]["autopilot"]["wn"] == "2.0 rad/s"
+    r = udoftt("replay", str(out), "--verify")
+    assert r.returncode == 0, r.stdout + r.stderr
+    for item, msg in (("autopilot.foo=1", "boost01: unknown key autopilot.foo"),
+                      ('target.inclination="20 deg"', "target not reachable"),
+                      ('autopilot.wn="fast"', "autopilot.wn")):
+        p = udoftt("run", "boost01", "--set", item)
+        assert p.returncode == 2 and msg in p.stderr and "Traceback" not in p.stderr, p.stderr
+        p = udoftt("serve", "boost01", "--set", item, "--no-record", "--listen",
+                   "tcp/127.0.0.1:1")
+        assert p.returncode == 2 and msg in p.stderr and "Traceback" not in p.stderr, p.stderr

@@ -55,19 +55,23 @@ def boost_from_document(doc: dict, source_text: str, source_path: str,
     return face, scn
 
 
-def served_boost(name_or_path: str, rate_hz: float | None = None):
-    """(scenario face, BoostSimulation) for `udoftt serve boostNN`; refused before launch when
-    no launch azimuth reaches the target (BoostScenarioError)."""
+def served_boost(name_or_path: str, rate_hz: float | None = None, overrides=()):
+    """(scenario face, BoostSimulation) for `udoftt serve boostNN` (and `run boostNN --script`);
+    `overrides`: `--set KEY=VALUE` items on the scenario document. Refused before launch when no
+    launch azimuth reaches the target; bad input raises BoostScenarioError."""
     import tomllib
 
     from sim_server.boost.scenario import BoostScenarioError
     from sim_server.scenario.loader import resolve_scenario_path
+    from sim_server.scenario.set_items import apply_set_items
 
     path = resolve_scenario_path(name_or_path)
     text = path.read_text()
     try:
-        doc = tomllib.loads(text)
+        doc = apply_set_items(tomllib.loads(text), overrides)
     except tomllib.TOMLDecodeError as e:
         raise BoostScenarioError(f"{path}: {e}") from None
+    except ValueError as e:
+        raise BoostScenarioError(str(e)) from None
     face, scn = boost_from_document(doc, text, str(path), rate_hz, origin=str(name_or_path))
     return face, BoostSimulation(scn, frame_rate_hz=face.integration.frame_rate_hz)

@@ -19,7 +19,7 @@ def is_boost(name_or_path: str) -> bool:
 
 
 def run_boost(name_or_path: str, script_path: str | None = None, out: str | None = None,
-              every_s: float = 1.0) -> int:
+              every_s: float = 1.0, overrides=()) -> int:
     """Fly a boost in fast time and print its events and orbit. With a pilot script or an
     output file it is flown through the frame-stepping core the server uses
     (BoostSimulation at 100 Hz), so `run --script` and a console's script agree frame for
@@ -44,12 +44,15 @@ def run_boost(name_or_path: str, script_path: str | None = None, out: str | None
                 raise UserError(f"{script_path}:{c.line}: mode {c.mode}: a boost flies auto or "
                                 "manual (abort is a command of its own)")
     try:
-        scn = bs.load(name_or_path)
+        from sim_server.boost.serving import served_boost
+
+        face, sim = served_boost(name_or_path, overrides=overrides)
+        scn = sim.scenario
         if script is None and out is None:
             res = bs.run(scn)
             events = [(t, kind, text) for t, kind, text in res.events]
         else:
-            res, events = _fly_core(name_or_path, script, out, every_s)
+            res, events = _fly_core(face, sim, script, out, every_s)
     except bs.BoostScenarioError as e:
         raise UserError(str(e)) from None
     print(f"{scn.name}: boost to a = {scn.a_ft:,.0f} ft, e = {scn.e:g}, i = {scn.inc_deg:g} deg "
@@ -69,16 +72,14 @@ def run_boost(name_or_path: str, script_path: str | None = None, out: str | None
     return 0
 
 
-def _fly_core(name_or_path, script, out, every_s):
+def _fly_core(face, sim, script, out, every_s):
     """(BoostResult, printable events) of a flight through BoostSimulation, with the script
     fed at frame boundaries and the session or CSV written as it flies."""
     import sys
 
     from sim_server import fast_time, schema
-    from sim_server.boost.serving import served_boost
     from sim_server.cli.errors import UserError
 
-    face, sim = served_boost(name_or_path)
     recorder = None
     if out and out.endswith(".msgpack"):
         from sim_server.session.writer import SessionWriter

@@ -82,12 +82,13 @@ def run(args) -> int:
     from sim_server.cli.boost_run import is_boost, run_boost
 
     if is_boost(args.scenario):
-        if args.set or args.dt is not None:
-            raise UserError(f"{args.scenario}: a boost scenario takes no --set or --dt in this "
-                            "build (edit a copy of the scenario file)")
+        if args.dt is not None:
+            raise UserError(f"{args.scenario}: a boost scenario takes no --dt; use "
+                            "--set integration.dt=\"0.005 s\"")
         if args.every <= 0 or not math.isfinite(args.every):
             raise UserError(f"--every: expected a positive number of seconds, got {args.every}")
-        return run_boost(args.scenario, getattr(args, "script", None), args.out, args.every)
+        return run_boost(args.scenario, getattr(args, "script", None), args.out, args.every,
+                         args.set)
 
     overrides = list(args.set)
     if args.dt is not None:

@@ -176,12 +176,10 @@ def _serve_boost(args, speed) -> int:
     from sim_server.cli.errors import UserError
     from sim_server.server.loop import Server, install_signal_handlers
 
-    if args.set:
-        raise UserError("--set: not available for boost scenarios in this build")
     if args.rate is not None and not (math.isfinite(args.rate) and 50.0 <= args.rate <= 100.0):
         raise UserError(f"--rate: expected 50..100 Hz, got {args.rate}")
     try:
-        face, sim = served_boost(args.scenario, args.rate)
+        face, sim = served_boost(args.scenario, args.rate, args.set)
     except (BoostScenarioError, ValueError) as e:
         raise UserError(str(e)) from None
     listen = args.listen or [schema.DEFAULT_ENDPOINT]
