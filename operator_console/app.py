@@ -151,7 +151,7 @@ class Console:
     def run(self) -> int:
         if self.opts.keyboard is not None:
             self.display.message("keyboard: arrows alpha/bank, [ ] sideslip, space wings level, "
-                                 "p pause, +/- speed, r reset, q quit, ? help")
+                                 "m mode, X abort, p pause, +/- speed, r reset, q quit, ? help")
         nxt = time.monotonic()
         while self.tick():
             nxt += TICK_S

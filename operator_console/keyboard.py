@@ -6,15 +6,16 @@ from __future__ import annotations
 
 KEY_NAMES = {"alpha_up": "Up", "alpha_down": "Down", "bank_left": "Left",
              "bank_right": "Right", "beta_left": "[", "beta_right": "]", "wings_level": "space",
-             "pause": "p", "faster": "+", "slower": "-", "reset": "r", "quit": "q / Esc",
-             "help": "?"}
+             "mode": "m", "abort": "X (shift)", "pause": "p", "faster": "+", "slower": "-",
+             "reset": "r", "quit": "q / Esc", "help": "?"}
 
 
 def key_actions(pygame) -> dict:
     k = pygame
     return {k.K_UP: "alpha_up", k.K_DOWN: "alpha_down", k.K_LEFT: "bank_left",
             k.K_RIGHT: "bank_right", k.K_LEFTBRACKET: "beta_left",
-            k.K_RIGHTBRACKET: "beta_right", k.K_SPACE: "wings_level", k.K_p: "pause",
+            k.K_RIGHTBRACKET: "beta_right", k.K_SPACE: "wings_level", k.K_m: "mode",
+            k.K_p: "pause",
             k.K_PLUS: "faster", k.K_EQUALS: "faster", k.K_KP_PLUS: "faster",
             k.K_MINUS: "slower", k.K_KP_MINUS: "slower", k.K_r: "reset", k.K_q: "quit",
             k.K_ESCAPE: "quit", k.K_QUESTION: "help", k.K_h: "help"}
@@ -22,6 +23,9 @@ def key_actions(pygame) -> dict:
 
 def action_for(pygame, event, table: dict) -> str | None:
     """The action of one KEYDOWN event (by key code, else by the typed character)."""
+    if (getattr(event, "unicode", "") == "X" or (getattr(event, "key", None) == pygame.K_x
+                                                  and getattr(event, "mod", 0) & pygame.KMOD_SHIFT)):
+        return "abort"                  # shift-x only: an abort is not one stray key away
     a = table.get(getattr(event, "key", None))
     if a is None:
         ch = getattr(event, "unicode", "") or ""

@@ -22,6 +22,8 @@ ACTIONS = {
     "beta_left": "sideslip left one increment",
     "beta_right": "sideslip right one increment",
     "wings_level": "bank to 0 deg",
+    "mode": "take over / hand back: re-entry manual <-> gamma_hold, boost auto <-> manual",
+    "abort": "abort (boost: thrust cut for good; re-entry: end the run)",
     "pause": "pause / resume",
     "faster": "speed up (0.1 .. 100x, max)",
     "slower": "speed down",
@@ -116,6 +118,10 @@ class Pilot:
             self.send("beta", "step", -inc.beta_deg)
         elif action == "wings_level":
             self.send("bank", "set", 0.0, label="wings level")
+        elif action == "mode":
+            self.send("mode", mode=next_mode(self.link.state or {}))
+        elif action == "abort":
+            self.send("abort")
         elif action == "pause":
             st = self.link.state or {}
             self.control("resume" if st.get("run_state") == "paused" else "pause")
@@ -129,6 +135,15 @@ class Pilot:
         elif action == "help":
             for line in ["keys:"] + help_lines(keys or {}):
                 self.display.message(line)
+
+
+def next_mode(state: dict) -> str:
+    """The guidance mode the mode key switches to, from the latest state frame: a boost's
+    frames carry its `phase` (schema.BOOST_STATE_FIELDS)."""
+    cur = state.get("guidance_mode", "")
+    if "phase" in state:
+        return "manual" if cur == "auto" else "auto"
+    return "gamma_hold" if cur == "manual" else "manual"
 
 
 def _label(msg: dict) -> str:

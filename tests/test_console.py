@@ -480,3 +480,40 @@ def test_terminal_keys_through_a_pty(server_factory):
         os.close(master)
     out = bytes(buf)
     assert b"\r\n" in out and b"Traceback" not in out
+
+
+def test_mode_key_takes_over_a_boost_and_hands_it_back(pg, tmp_path):
+    """m toggles the boost's guidance auto <-> manual (re-entry: manual <-> gamma_hold);
+    shift-x aborts; plain x does nothing."""
+    from operator_console.pilot import next_mode
+
+    assert next_mode({"guidance_mode": "manual"}) == "gamma_hold"
+    assert next_mode({"guidance_mode": "gamma_hold"}) == "manual"
+    assert next_mode({"guidance_mode": "auto", "phase": "tilt"}) == "manual"
+    assert next_mode({"guidance_mode": "manual", "phase": "tilt"}) == "auto"
+    srv = ServerProcess("boost01", tmp_path, "--paused", sim_id="kb")
+    state = Collector(srv.z, srv.key("state"))
+    con, link, out = _console_in_process(srv, pg, "kbd", keyboard="window")
+    try:
+        _tick_until(con, lambda: link.state is not None)
+        for unicode, key, mod, mode in (("m", pg.K_m, 0, "manual"), ("m", pg.K_m, 0, "auto"),
+                                        ("m", pg.K_m, 0, "manual")):
+            before = con.pilot.last_ack
+            pg.event.post(pg.event.Event(pg.KEYDOWN, key=key, mod=mod, unicode=unicode, scancode=0))
+            _tick_until(con, lambda: con.pilot.last_ack is not before)
+            assert con.pilot.last_ack["accepted"], con.pilot.last_ack
+            state.wait_for(lambda m, mode=mode: m.get("guidance_mode") == mode)
+            _tick_until(con, lambda mode=mode: (link.state or {}).get("guidance_mode") == mode)
+        before = con.pilot.last_ack
+        pg.event.post(pg.event.Event(pg.KEYDOWN, key=pg.K_x, mod=0, unicode="x", scancode=0))
+        for _ in range(10):
+            con.tick()
+        assert con.pilot.last_ack is before                # a plain x sends nothing
+        pg.event.post(pg.event.Event(pg.KEYDOWN, key=pg.K_x, mod=pg.KMOD_LSHIFT, unicode="X",
+                                     scancode=0))
+        _tick_until(con, lambda: con.pilot.last_ack is not before)
+        assert con.pilot.last_ack["accepted"]
+        state.wait_for(lambda m: m.get("guidance_mode") == "abort")
+    finally:
+        link.close()
+        srv.stop()
