@@ -396,6 +396,8 @@ def test_mapping_file_is_validated_strictly(tmp_path):
     m = parse_mapping(MAPPING, "m.toml")
     assert [(a.command, a.axis, a.mode) for a in m.axes] == [("bank", 0, "absolute"), ("alpha", 1, "absolute")]
     assert m.buttons == {0: "wings_level"} and m.send_rate_hz == 20.0
+    takeover = parse_mapping('[buttons]\nmode = 3\nabort = 4\n', "t.toml")
+    assert takeover.buttons == {3: "mode", 4: "abort"}
     rate = parse_mapping('[axes.bank]\naxis = 2\nmode = "rate"\nrate = "10 deg/s"\n', "r.toml")
     assert rate.axes[0].rate_deg_s == pytest.approx(10.0)
     bad = [
