@@ -73,3 +73,19 @@ def test_table3_propellant_shortfall_ends_not_reachable(name):
     row = run_case(name)
     assert row["status"] == "not_reachable"
     assert "out of fuel before the perigee radius" in row["reason"]
+
+
+@pytest.mark.parametrize("item, message", [
+    ('target.inclination="190 deg"', "target.inclination: expected 0 .. 180 deg, got 190 deg"),
+    ('target.semimajor_axis="2.2e7 ft"', "target.semimajor_axis: the perigee radius a(1 - e)"),
+    ('integration.dt="1 s"', "integration.dt: expected 1e-4 .. 0.1 s, got 1 s"),
+    ('stop.max_time="-5 s"', "stop.max_time: expected 0 .. 3600 s"),
+    ("autopilot.zeta=0", "autopilot.zeta: expected a positive value, got 0"),
+    ('guidance.tilt_angle="120 deg"', "guidance.tilt_angle: expected 0 .. 90 deg"),
+    ('launch.latitude="95 deg"', "launch.latitude: expected -90 .. 90 deg"),
+])
+def test_values_the_equations_cannot_fly_are_refused(item, message):
+    from conftest import udoftt
+
+    p = udoftt("run", "boost01", "--set", item)
+    assert p.returncode == 2 and message in p.stderr and "Traceback" not in p.stderr, p.stderr

@@ -116,6 +116,39 @@ def from_dict(doc, origin="<dict>"):
     if not 0.0 < e < 1.0:
         raise BoostScenarioError(f"{origin}: target.eccentricity must be in (0, 1) (p. 34)")
     r2d = 180.0 / math.pi
+    scn = _build(doc, origin, q, num, s, e, r2d)
+    _check_ranges(scn, origin)
+    return scn
+
+
+def _check_ranges(scn, origin):
+    """Values the equations cannot fly, refused with the key and the range."""
+    def bad(key, what):
+        raise BoostScenarioError(f"{origin}: {key}: {what}")
+
+    if not 0.0 <= scn.inc_deg <= 180.0:
+        bad("target.inclination", f"expected 0 .. 180 deg, got {scn.inc_deg:g} deg")
+    if not -90.0 <= scn.lat_deg <= 90.0:
+        bad("launch.latitude", f"expected -90 .. 90 deg, got {scn.lat_deg:g} deg")
+    if scn.a_ft * (1.0 - scn.e) <= orbital.A_E:
+        bad("target.semimajor_axis", f"the perigee radius a(1 - e) = {scn.a_ft * (1.0 - scn.e):,.0f} "
+            f"ft is inside the earth (equatorial radius {orbital.A_E:,.0f} ft)")
+    if not 0.0 <= scn.tilt_deg <= 90.0:
+        bad("guidance.tilt_angle", f"expected 0 .. 90 deg, got {scn.tilt_deg:g} deg")
+    if not 1e-4 <= scn.dt <= 0.1:
+        bad("integration.dt", f"expected 1e-4 .. 0.1 s, got {scn.dt:g} s")
+    if not 0.0 < scn.max_time_s <= 3600.0:
+        bad("stop.max_time", f"expected 0 .. 3600 s, got {scn.max_time_s:g} s")
+    for key, v in (("autopilot.wn", scn.wn), ("autopilot.zeta", scn.zeta),
+                   ("autopilot.wn_roll", scn.wn_roll), ("autopilot.zeta_roll", scn.zeta_roll),
+                   ("guidance.tilt_rate", scn.tilt_rate_deg_s),
+                   ("guidance.vertical_rise_speed", scn.rise_speed_ft_s),
+                   ("guidance.cutoff_vgo", scn.cutoff_ft_s)):
+        if not (math.isfinite(v) and v > 0.0):
+            bad(key, f"expected a positive value, got {v:g}")
+
+
+def _build(doc, origin, q, num, s, e, r2d):
     return BoostScenario(
         name=str(s.get("name", origin)), title=str(s.get("title", "")),
         site=str(doc.get("launch", {}).get("site", "")),
