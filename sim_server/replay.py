@@ -216,6 +216,9 @@ def refly_until(session: Session, t_s: float, applied: list | None = None):
     `applied` (a list) receives those records, for a header that re-flies them."""
     r = Refly(session)
     sim = r.sim
+    if applied is not None and session.header.get("start_replay"):
+        # a session that was itself resumed: its parent's commands come first
+        applied.extend(session.header["start_replay"].get("records", ()))
     target = sim.frame_at_or_after(t_s)
     acts = [x for x in session.records if x.get("type") in ("command", "control")]
     last_epoch = max([x.get("epoch", 0) for x in session.records

@@ -96,3 +96,21 @@ def test_rewound_boost_reproduces_the_original_and_replays_alone(tmp_path):
     p = udoftt("replay", path, "--verify")
     assert p.returncode == 0, p.stdout + p.stderr
     child.stop()
+    # and a rewind of the rewound session (at 120 s, after every command): the chain of
+    # parents' commands is carried, so it too equals the original and replays alone
+    gdir = tmp_path / "grandchild"
+    gdir.mkdir()
+    grand = ServerProcess("-", gdir, "--resume", path, "--at", "120", "--paused", "--speed",
+                          "max", "--exit-at-end", "--state-rate", "2", sim_id="rewound2")
+    assert grand.get("status")[0]["frame"] == 12_000
+    grand.control("resume")
+    grand.proc.wait(60)
+    gpath = str(grand.session_files()[0])
+    grand.stop()
+    g = {r["frame"]: {k: v for k, v in r.items() if k not in skip}
+         for r in read_session(gpath).of_type("state")}
+    assert min(g) == 12_000 and max(g) == max(a)
+    for f in sorted(set(a) & set(g)):
+        assert a[f] == g[f], f"first difference at frame {f}"
+    p = udoftt("replay", gpath, "--verify")
+    assert p.returncode == 0, p.stdout + p.stderr
