@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 
 from sim_server import schema
+from sim_server.command_queue import CommandQueue
 from sim_server.commands import AppliedCommand, CommandState, PendingCommand
 from sim_server.dynamics import initial, production, report12, rigid_body
 from sim_server.dynamics.rk4 import rk4_step
@@ -98,7 +99,7 @@ def steps_per_frame(scenario: Scenario) -> int:
     return n
 
 
-class Simulation:
+class Simulation(CommandQueue):
     """A scenario being flown. Deterministic: the same inputs give the same bits."""
 
     GUIDANCE_MODES = schema.GUIDANCE_MODES
@@ -199,11 +200,7 @@ class Simulation:
         self.events.append(Event("command_applied", self.frame, self.t_s, rec.to_record()))
         return rec
 
-    def _apply_due(self) -> None:
-        while self.pending and self.pending[0][0] <= self.frame and not self.ended:
-            _fr, _i, c = self.pending.pop(0)
-            self.apply_command(c.kind, c.op, c.value_rad, c.rate_rad_s, c.mode, id=c.id,
-                               origin=c.origin)
+    def _after_due(self) -> None:
         if self.cmd.guidance_mode == "gamma_hold" and not self.ended:
             self._gamma_hold()
 
@@ -239,17 +236,6 @@ class Simulation:
             raise ValueError(f"{event} has already happened")
         self._seq += 1
         self.event_pending.append((event, self._seq, command))
-
-    def schedule_command(self, frame: int, command: PendingCommand) -> int:
-        """Queue a command for `frame` (>= the current frame); at the current frame it is
-        applied at once, since the core is always at a frame boundary between calls."""
-        if frame < self.frame:
-            raise ValueError(f"frame {frame} is in the past (now {self.frame})")
-        self._seq += 1
-        self.pending.append((frame, self._seq, command))
-        self.pending.sort(key=lambda e: (e[0], e[1]))
-        self._apply_due()
-        return frame
 
     def _event_fired(self, name: str) -> None:
         still = []
@@ -357,12 +343,6 @@ class Simulation:
         out["epoch"] = self.epoch
         out["guidance_mode"] = self.cmd.guidance_mode
         return out
-
-    def event(self, kind: str) -> Event | None:
-        for e in self.events:
-            if e.kind == kind:
-                return e
-        return None
 
     # ----- snapshots -----------------------------------------------------------------------
     def snapshot(self) -> Snapshot:

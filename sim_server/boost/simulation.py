@@ -21,16 +21,17 @@ import copy
 import math
 
 from sim_server import schema
+from sim_server.command_queue import CommandQueue
 from sim_server.boost import orbital
 from sim_server.boost.dynamics import ellipsoid_radius
 from sim_server.boost.flight import MODES, BoostFlight
 from sim_server.boost.local_frame import attitude_outputs, osculating_outputs
 from sim_server.outputs import NMI_FT
-from sim_server.commands import AppliedCommand, CommandState, PendingCommand
+from sim_server.commands import AppliedCommand, CommandState
 from sim_server.simulation import Event
 
 
-class BoostSimulation:
+class BoostSimulation(CommandQueue):
     GUIDANCE_MODES = schema.BOOST_GUIDANCE_MODES   # abort is a command kind of its own
 
     def __init__(self, scn, frame_rate_hz=10.0):
@@ -107,23 +108,9 @@ class BoostSimulation:
         self._pull_events()
         return rec
 
-    def schedule_command(self, frame, command: PendingCommand):
-        if frame < self.frame:
-            raise ValueError(f"frame {frame} is in the past (now {self.frame})")
-        self._seq += 1
-        self.pending.append((frame, self._seq, command))
-        self.pending.sort(key=lambda e: (e[0], e[1]))
-        self._apply_due()
-        return frame
-
     def schedule_on_event(self, event, command):
         raise ValueError(f"unknown event {event!r} for a boost (event-relative commands are "
                          "not supported in boost)")
-
-    def _apply_due(self):
-        while self.pending and self.pending[0][0] <= self.frame and not self.ended:
-            _f, _i, c = self.pending.pop(0)
-            self.apply_command(c.kind, c.op, c.value_rad, c.rate_rad_s, c.mode, c.id, c.origin)
 
     # ----- stepping
     def _pull_events(self):
@@ -190,12 +177,6 @@ class BoostSimulation:
         out["beta_cmd_deg"] = math.degrees(self.cmd.beta_rad)
         out["bank_cmd_deg"] = math.degrees(self.cmd.bank_rad)
         return out
-
-    def event(self, kind):
-        for e in self.events:
-            if e.kind == kind:
-                return e
-        return None
 
     # ----- snapshots
     def snapshot(self):

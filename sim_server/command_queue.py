@@ -1,0 +1,40 @@
+"""The frame-boundary command schedule that both stepping cores share (sim_server.simulation
+for re-entry, sim_server.boost.simulation for the boost), so "a command takes effect exactly at
+its frame" (product.md, Commands) is written once.
+
+The core provides `frame`, `ended`, `pending` (a list of (frame, seq, PendingCommand)), `_seq`,
+`events` and `apply_command(kind, op, value_rad, rate_rad_s, mode, id, origin)`.
+"""
+from __future__ import annotations
+
+
+class CommandQueue:
+    def schedule_command(self, frame: int, command) -> int:
+        """Queue a command for `frame` (>= the current frame); at the current frame it is
+        applied at once, since the core is always at a frame boundary between calls."""
+        if frame < self.frame:
+            raise ValueError(f"frame {frame} is in the past (now {self.frame})")
+        self._seq += 1
+        self.pending.append((frame, self._seq, command))
+        self.pending.sort(key=lambda e: (e[0], e[1]))
+        self._apply_due()
+        return frame
+
+    def _apply_due(self) -> None:
+        """At a frame boundary: every command due, in the order scheduled, then the core's
+        own boundary work (`_after_due`)."""
+        while self.pending and self.pending[0][0] <= self.frame and not self.ended:
+            _fr, _i, c = self.pending.pop(0)
+            self.apply_command(c.kind, c.op, c.value_rad, c.rate_rad_s, c.mode, id=c.id,
+                               origin=c.origin)
+        self._after_due()
+
+    def _after_due(self) -> None:
+        pass
+
+    def event(self, kind: str):
+        """The first event of this kind, or None."""
+        for e in self.events:
+            if e.kind == kind:
+                return e
+        return None
