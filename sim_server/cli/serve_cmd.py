@@ -66,10 +66,9 @@ def _speed(text: str):
 
 
 def serve(args) -> int:
-    from sim_server.bus import BusError
     from sim_server.cli.errors import UserError
     from sim_server.scenario.loader import load_scenario, resolved_document
-    from sim_server.server.loop import Server, install_signal_handlers
+    from sim_server.server.loop import Server
 
     speed = _speed(args.speed)
     if args.resume:
@@ -93,11 +92,27 @@ def serve(args) -> int:
     if not 50.0 <= rate <= 100.0:
         raise UserError(f"{args.scenario}: integration.frame_rate {rate:g} Hz: serve needs 50..100 Hz (--rate)")
     listen = args.listen or [schema.DEFAULT_ENDPOINT]
+    return _open_and_serve(
+        args, lambda: Server(sc, doc, sim_id=args.id, speed=speed, listen=listen,
+                             connect=args.connect, sessions_dir=args.sessions_dir,
+                             state_rate_hz=args.state_rate, exit_at_end=args.exit_at_end,
+                             record=not args.no_record, start_paused=args.paused,
+                             stats_dump=args.stats_dump),
+        lambda srv: f"udoftt serve: {sc.name} as sim id {srv.sim_id} on {', '.join(listen)}, "
+                    f"{srv.rate_hz:g} Hz, speed {srv._speed_value()}; "
+                    f"session {srv.session_path or '(not recorded)'}")
+
+
+def _open_and_serve(args, make_server, banner) -> int:
+    """Build the server, open Zenoh, print the banner, serve: the same for every vehicle and
+    for a resumed session. A sessions folder that cannot be written or a port in use is exit
+    3, and leaves no empty session file behind."""
+    from sim_server.bus import BusError
+    from sim_server.cli.errors import UserError
+    from sim_server.server.loop import install_signal_handlers
+
     try:
-        srv = Server(sc, doc, sim_id=args.id, speed=speed, listen=listen, connect=args.connect,
-                     sessions_dir=args.sessions_dir, state_rate_hz=args.state_rate,
-                     exit_at_end=args.exit_at_end, record=not args.no_record,
-                     start_paused=args.paused, stats_dump=args.stats_dump)
+        srv = make_server()
     except ValueError as e:
         raise UserError(f"{args.scenario}: {e}") from None
     except OSError as e:
@@ -110,19 +125,16 @@ def serve(args) -> int:
             os.remove(srv.session_path)          # nothing was flown
         raise UserError(f"zenoh: {e}", 3) from None
     install_signal_handlers(srv)
-    print(f"udoftt serve: {sc.name} as sim id {srv.sim_id} on {', '.join(listen)}, "
-          f"{srv.rate_hz:g} Hz, speed {srv._speed_value()}; "
-          f"session {srv.session_path or '(not recorded)'}", flush=True)
+    print(banner(srv), flush=True)
     return srv.serve_forever()
 
 
 def _serve_resumed(args, speed) -> int:
     """`serve --resume FILE --at T`: the instructor's back-up-and-try-again."""
-    from sim_server.bus import BusError
     from sim_server.cli.errors import UserError
     from sim_server.replay import is_boost_session, refly_until, scenario_of
     from sim_server.scenario.loader import ScenarioError
-    from sim_server.server.loop import Server, install_signal_handlers
+    from sim_server.server.loop import Server
     from sim_server.session.format import SessionError
     from sim_server.session.reader import read_session
     from sim_server.simulation import snapshot_to_record
@@ -149,22 +161,17 @@ def _serve_resumed(args, speed) -> int:
         start = {"start_snapshot": snapshot_to_record(sim.snapshot())}
     listen = args.listen or [schema.DEFAULT_ENDPOINT]
     sim_id = args.id or parent.header.get("sim_id") or scenario.name
-    srv = Server(scenario, parent.header.get("scenario_doc"), sim_id=sim_id, speed=speed,
-                 listen=listen, connect=args.connect, sessions_dir=args.sessions_dir,
-                 state_rate_hz=args.state_rate, exit_at_end=args.exit_at_end,
-                 record=not args.no_record, start_paused=args.paused, parent=args.resume,
-                 sim=sim, header_extra={**start, "resume_at_s": args.at},
-                 stats_dump=args.stats_dump)
-    try:
-        srv.open()
-    except BusError as e:
-        srv.close()
-        raise UserError(f"zenoh: {e}", 3) from None
-    install_signal_handlers(srv)
-    print(f"udoftt serve: resumed {args.resume} at t = {sim.t_s:g} s (frame {sim.frame}, epoch "
-          f"{sim.epoch}) as sim id {srv.sim_id} on {', '.join(listen)}; session "
-          f"{srv.session_path or '(not recorded)'}", flush=True)
-    return srv.serve_forever()
+    return _open_and_serve(
+        args, lambda: Server(scenario, parent.header.get("scenario_doc"), sim_id=sim_id,
+                             speed=speed, listen=listen, connect=args.connect,
+                             sessions_dir=args.sessions_dir, state_rate_hz=args.state_rate,
+                             exit_at_end=args.exit_at_end, record=not args.no_record,
+                             start_paused=args.paused, parent=args.resume, sim=sim,
+                             header_extra={**start, "resume_at_s": args.at},
+                             stats_dump=args.stats_dump),
+        lambda srv: f"udoftt serve: resumed {args.resume} at t = {sim.t_s:g} s (frame "
+                    f"{sim.frame}, epoch {sim.epoch}) as sim id {srv.sim_id} on "
+                    f"{', '.join(listen)}; session {srv.session_path or '(not recorded)'}")
 
 
 def _serve_boost(args, speed) -> int:
@@ -172,9 +179,8 @@ def _serve_boost(args, speed) -> int:
     over with mode manual and alpha/beta/bank commands, or abort)."""
     from sim_server.boost.scenario import BoostScenarioError
     from sim_server.boost.serving import served_boost
-    from sim_server.bus import BusError
     from sim_server.cli.errors import UserError
-    from sim_server.server.loop import Server, install_signal_handlers
+    from sim_server.server.loop import Server
 
     if args.rate is not None and not (math.isfinite(args.rate) and 50.0 <= args.rate <= 100.0):
         raise UserError(f"--rate: expected 50..100 Hz, got {args.rate}")
@@ -183,21 +189,16 @@ def _serve_boost(args, speed) -> int:
     except (BoostScenarioError, ValueError) as e:
         raise UserError(str(e)) from None
     listen = args.listen or [schema.DEFAULT_ENDPOINT]
-    srv = Server(face, face.doc, sim_id=args.id, speed=speed, listen=listen, connect=args.connect,
-                 sessions_dir=args.sessions_dir, state_rate_hz=args.state_rate,
-                 exit_at_end=args.exit_at_end, record=not args.no_record,
-                 start_paused=args.paused, sim=sim, stats_dump=args.stats_dump,
-                 header_extra={"vehicle": schema.VEHICLE_BOOST})
-    try:
-        srv.open()
-    except BusError as e:
-        srv.close()
-        raise UserError(f"zenoh: {e}", 3) from None
-    install_signal_handlers(srv)
-    print(f"udoftt serve: {face.name} ({face.title}) as sim id {srv.sim_id} on "
-          f"{', '.join(listen)}, {srv.rate_hz:g} Hz, speed {srv._speed_value()}; "
-          f"session {srv.session_path or '(not recorded)'}", flush=True)
-    return srv.serve_forever()
+    return _open_and_serve(
+        args, lambda: Server(face, face.doc, sim_id=args.id, speed=speed, listen=listen,
+                             connect=args.connect, sessions_dir=args.sessions_dir,
+                             state_rate_hz=args.state_rate, exit_at_end=args.exit_at_end,
+                             record=not args.no_record, start_paused=args.paused, sim=sim,
+                             stats_dump=args.stats_dump,
+                             header_extra={"vehicle": schema.VEHICLE_BOOST}),
+        lambda srv: f"udoftt serve: {face.name} ({face.title}) as sim id {srv.sim_id} on "
+                    f"{', '.join(listen)}, {srv.rate_hz:g} Hz, speed {srv._speed_value()}; "
+                    f"session {srv.session_path or '(not recorded)'}")
 
 
 def router(args) -> int:
