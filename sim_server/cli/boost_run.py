@@ -75,29 +75,11 @@ def run_boost(name_or_path: str, script_path: str | None = None, out: str | None
 def _fly_core(face, sim, script, out, every_s):
     """(BoostResult, printable events) of a flight through BoostSimulation, with the script
     fed at frame boundaries and the session or CSV written as it flies."""
-    import sys
+    from sim_server import schema
+    from sim_server.cli.run_cmd import fly_to_outputs
 
-    from sim_server import fast_time, schema
-    from sim_server.cli.errors import UserError
-
-    recorder = None
-    if out and out.endswith(".msgpack"):
-        from sim_server.session.writer import SessionWriter
-        try:
-            recorder = SessionWriter.create(out, face, sim, driver="run", doc=face.doc,
-                                            extra={"vehicle": schema.VEHICLE_BOOST})
-        except OSError as e:
-            raise UserError(f"--out {out}: {e.strerror}", code=3) from None
-    rows: list[dict] = []
-    sample = ((lambda sim: rows.append(_csv_row(sim.outputs())))
-              if out and out.endswith(".csv") else None)
-    fast_time.fly(sim, script=script, recorder=recorder, sample=sample, every_s=every_s,
-                  warn=lambda m: print(m, file=sys.stderr))
-    if rows:
-        try:
-            fast_time.write_csv(out, rows)
-        except OSError as e:
-            raise UserError(f"--out {out}: {e.strerror}", code=3) from None
+    fly_to_outputs(sim, face, face.doc, out, script, every_s, lambda s: _csv_row(s.outputs()),
+                   header_extra={"vehicle": schema.VEHICLE_BOOST})
     events = []
     for ev in sim.events:
         d = ev.data or {}
