@@ -1,4 +1,4 @@
-"""The panel's two performance figures (product.md, Performance goals).
+"""The panel's two performance figures (docs/design.md 10).
 
     python bench/bench_footprint.py [--runs 5] [--seconds 30]
 

@@ -5,7 +5,7 @@
 Runs, in the same run and at the same time: (1) `udoftt serve case3` at 1x, 100 Hz, state
 published every frame, recording on, with a client that puts a command every 0.5 s and times
 until the first state frame showing it; (2) a bare 100 Hz loop (the same Pacer, no work) as
-the machine's own noise floor (product.md: the VMs here stall whole processes). Then the
+the machine's own noise floor (docs/design.md 10: virtual machines stall whole processes). Then the
 highest sustained speed factor: the server at `--speed max` for 10 s.
 """
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The h-V corridor of Fig. 4.1 (reentry-model.md 11.1), computed from the scenario's vehicle and
+"""The h-V corridor of Fig. 4.1 (docs/model/reentry.md 11.1), computed from the scenario's vehicle and
 planet: nothing here is a tabulated altitude.
 
 Each boundary is an altitude h(V) found by bisection on h (r = R0 + h, g = g(r) from the

@@ -1,12 +1,12 @@
 """The predicted footprint: where the glider can still reach, from the latest state.
 
-Following reentry-model.md 11.2 [REC]: sweep constant Euler bank, left and right, from wings
+Following docs/model/reentry.md 11.2 (our choice): sweep constant Euler bank, left and right, from wings
 level up to the largest bank allowed, and alpha over the fitted range 10-30 deg, each held from
 the moment of prediction and flown (instruments.predictor, one numpy batch) to the scenario's end
 altitude. The **footprint is the convex hull of the end points** (in an azimuthal-equidistant
 plane about the current position). **Cross range** is the signed great-circle distance of an end
 point from the predicted wings-level ground track at the alpha in force (right of travel
-positive; reentry-model.md 13.4.9 measures Case III's cross range the same way, from Case II's
+positive; docs/model/reentry.md 13.4.9 measures Case III's cross range the same way, from Case II's
 track); **range** is the great-circle distance from the current position.
 
 "The largest bank the corridor allows": a trajectory is admissible while its peak dynamic

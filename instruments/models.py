@@ -1,9 +1,9 @@
 """The scenario's planet and glider aerodynamics as numpy functions over arrays.
 
 The panel's corridor and predictor use the same models as the 6-DOF core (the 1962 atmosphere,
-the trimmed C_X/C_Z of reentry-model.md 5, inverse-square or constant gravity on the sphere),
+the trimmed C_X/C_Z of docs/model/reentry.md 5, inverse-square or constant gravity on the sphere),
 rewritten to work on whole arrays at once. numpy is fine here: the panel is not the
-bit-identical stepping core (product.md, Determinism).
+bit-identical stepping core (docs/design.md 1).
 """
 from __future__ import annotations
 
@@ -17,11 +17,11 @@ from sim_server.scenario.model import GliderVehicle, ModelOptions, Scenario
 
 # The report's C_L max (Newtonian, §4.2.5, §4.3): the upper equilibrium-glide line of Fig. 4.1.
 CL_MAX = 0.7
-# Limits of the h-V diagram (reentry-model.md 11.1); the same numbers raise server events.
+# Limits of the h-V diagram (docs/model/reentry.md 11.1); the same numbers raise server events.
 HEATING_LIMIT_BTU_FT2_S = 200.0
 QBAR_LIMIT_PSF = 500.0
 LOAD_FACTOR_LIMIT_G = 5.0
-# The alpha range the trimmed aerodynamics were fitted for (reentry-model.md 11.2 [REC]).
+# The alpha range the trimmed aerodynamics were fitted for (docs/model/reentry.md 11.2).
 ALPHA_MIN_DEG, ALPHA_MAX_DEG = 10.0, 30.0
 
 _T_BREAKS_FT = np.array([0.0, 36_500.0, 82_000.0, 156_000.0, 175_000.0, 250_000.0])

@@ -1,4 +1,4 @@
-"""The instrument panel process: state frames in, rerun views out (reentry-model.md 12).
+"""The instrument panel process: state frames in, rerun views out (docs/model/reentry.md 12).
 
 `Panel` turns state frames and events into the views of instruments.blueprint on the `sim_time`
 timeline:

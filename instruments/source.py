@@ -2,7 +2,7 @@
 
 Live: state frames arrive at up to the server's frame rate (100 Hz) and go into a zenoh
 `RingChannel` that the panel drains once per render tick (a slow panel then drops old frames
-instead of stalling Zenoh's receive thread, libraries.md 1); events, where every message counts,
+instead of stalling Zenoh's receive thread, docs/design.md 9.1); events, where every message counts,
 arrive through a callback that only enqueues.
 """
 from __future__ import annotations

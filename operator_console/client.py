@@ -2,7 +2,7 @@
 
 Zenoh delivers on its own threads; the callbacks here only store (the newest state as bytes,
 events and acks into bounded deques), and the console's main loop takes them at its tick
-(libraries.md 1: callbacks must be short). Commands and controls are queries, so every one
+(docs/design.md 9.1: callbacks must be short). Commands and controls are queries, so every one
 gets its ack or result back, or no reply at all when the server is gone.
 """
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""pygame set-up for the console (libraries.md 3): headless SDL drivers when there is no
+"""pygame set-up for the console (docs/design.md 9.3): headless SDL drivers when there is no
 display, joystick events in the background, no audio; and a virtual joystick through the SDL
 inside the pygame wheel (ctypes), for trying a mapping without hardware and for tests.
 """

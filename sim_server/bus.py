@@ -1,8 +1,8 @@
 """Zenoh sessions for every udoftt process (server, router, console, panel, replay).
 
-Defaults are closed (product.md, Network defaults): multicast scouting and gossip off, and no
+Defaults are closed (docs/design.md 8): multicast scouting and gossip off, and no
 listener unless asked for; a peer that only sets `connect` would otherwise listen on a random
-port on all interfaces (libraries.md 1), so `listen.endpoints` is always set explicitly.
+port on all interfaces (docs/design.md 9.1), so `listen.endpoints` is always set explicitly.
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """The frame-boundary command schedule that both stepping cores share (sim_server.simulation
 for re-entry, sim_server.boost.simulation for the boost), so "a command takes effect exactly at
-its frame" (product.md, Commands) is written once.
+its frame" (docs/design.md 3) is written once.
 
 The core provides `frame`, `ended`, `pending` (a list of (frame, seq, PendingCommand)), `_seq`,
 `events` and `apply_command(kind, op, value_rad, rate_rad_s, mode, id, origin)`.

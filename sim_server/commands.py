@@ -1,4 +1,4 @@
-"""Commands in force and how set / step / ramp change them (product.md, Contracts: Commands).
+"""Commands in force and how set / step / ramp change them (docs/design.md 3).
 
 `set` is absolute, `step` adds to the value in force, `ramp` moves toward a target at a rate
 held constant within an integration step. Values are radians inside.

@@ -1,6 +1,6 @@
 """Guidance laws: from the current outputs to a command. Pure scalar `math`, no state, no I/O.
 
-`gamma_hold` is the report's skip-damping technique (reentry-model.md 11.1): "Once gamma = 0
+`gamma_hold` is the report's skip-damping technique (docs/model/reentry.md 11.1): "Once gamma = 0
 at the skip bottom, phi can hold gammadot ~ 0 and damp the hypersonic phugoid (alpha
 controls D, phi controls h)". From the vertical equation of motion over a rotating sphere
 (Eq. 4.8 plus the Coriolis term; the centrifugal term of the earth's rotation, ~0.1 ft/s^2,

@@ -1,4 +1,4 @@
-"""Derived outputs (product.md, State and derived outputs): degrees and named units at the edge.
+"""Derived outputs (docs/design.md 5): degrees and named units at the edge.
 
 The derivative functions fill a dict of raw quantities in radians; this module adds what a
 display, a table or a session needs, with the unit in every field name.
@@ -42,7 +42,7 @@ def derived_outputs(raw: dict, y, scenario: Scenario, cmd, lat0_rad: float,
     cl, cd = -z_w, -x_w
     qbar = raw["qbar_psf"]
     ws = v.wing_loading_psf
-    # wind-axis (velocity) bank mu: local down expressed in wind axes (reentry-model.md 2 [REC])
+    # wind-axis (velocity) bank mu: local down expressed in wind axes (docs/model/reentry.md 2)
     c_b_w = frames.C_body_from_wind(alpha, beta)
     down_b = (c_b_ned[2], c_b_ned[5], c_b_ned[8])
     dw = frames.mat_vec(frames.mat_t(c_b_w), down_b)

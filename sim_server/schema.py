@@ -10,8 +10,8 @@ SCHEMA_VERSION = 1
 KEY_PREFIX = "udoftt"
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 # the `vehicle` of a status and a session header: which stepping core flies it
-VEHICLE_GLIDER = "navtradevcen_1962"       # re-entry glider (reentry-model.md)
-VEHICLE_BOOST = "martinsen_1968"           # boost to orbit (boost-model.md)
+VEHICLE_GLIDER = "navtradevcen_1962"       # re-entry glider (docs/model/reentry.md)
+VEHICLE_BOOST = "martinsen_1968"           # boost to orbit (docs/model/boost.md)
 
 # key expression suffix -> (direction, content)
 KEYS = {
@@ -210,7 +210,7 @@ STATUS_FIELDS = {
     "snapshots": ("list", "snapshot ids held in memory"),
 }
 
-# limits that raise events (reentry-model.md 11.1)
+# limits that raise events (docs/model/reentry.md 11.1)
 HEATING_LIMIT_BTU_FT2_S = 200.0
 QBAR_LIMIT_PSF = 500.0
 LOAD_FACTOR_LIMIT_G = 5.0

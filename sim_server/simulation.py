@@ -1,8 +1,8 @@
 """The one stepping core: every driver (fast time, wall clock, replay) advances a `Simulation`.
 
-A frame is `steps_per_frame` RK4 steps; frame k's sim time comes from integers (product.md,
-Contracts: Time). Commands are applied only at frame boundaries and are held for every RK4
-stage of the steps that follow (reentry-model.md 10, [REC] command timing). The core owns no
+A frame is `steps_per_frame` RK4 steps; frame k's sim time comes from integers (docs/design.md
+2). Commands are applied only at frame boundaries and are held for every RK4
+stage of the steps that follow (docs/model/reentry.md 10, command timing). The core owns no
 clock, no I/O and no network: drivers call `apply_command` and `step_frame`.
 """
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The integration-step grid: sim time of step k from integers, never accumulated.
 
-A fixed grid has t_k = k dt. The report's grid (reentry-model.md 10) is 5 s with a window of
+A fixed grid has t_k = k dt. The report's grid (docs/model/reentry.md 10) is 5 s with a window of
 1-s steps (185-206 s for Case III-type runs); `StepGrid` expresses both.
 """
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Trajectories 1-3 flown in 6-DOF to cut-off (boost-model.md 12(b3), 12(c), 12(d))."""
+"""Trajectories 1-3 flown in 6-DOF to cut-off (docs/model/boost.md 12(b3), 12(c), 12(d))."""
 import math
 
 import pytest

@@ -1,4 +1,4 @@
-"""Appendix I/II round trip and the required velocity (boost-model.md 12(a), 12(b1)-(b2))."""
+"""Appendix I/II round trip and the required velocity (docs/model/boost.md 12(a), 12(b1)-(b2))."""
 import math
 import random
 

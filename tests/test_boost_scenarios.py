@@ -1,4 +1,4 @@
-"""Table 3 scenario files (boost-model.md 11.3, 12(d), 14.14)."""
+"""Table 3 scenario files (docs/model/boost.md 11.3, 12(d), 14.14)."""
 import math
 
 import pytest

@@ -55,7 +55,7 @@ def test_outputs_carry_unit_suffixed_fields():
                                                    abs=0.004)
     q = out["quat_body_from_ned"]
     assert sum(c * c for c in q) == pytest.approx(1.0, abs=1e-12)
-    # product.md: a boost frame carries mass, thrust, stage, V_go and the range flown
+    # docs/design.md 5: a boost frame carries mass, thrust, stage, V_go and the range flown
     assert out["mass_slug"] * 32.174 == pytest.approx(out["weight_lb"], rel=1e-3)
     assert out["stage"] == 1 and out["thrust_lb"] > 0.0 and out["vgo_ft_s"] is None  # not yet
     assert 0.0 < out["range_nmi"] < 5.0

@@ -1,4 +1,4 @@
-"""Boost vehicle data, propulsion, atmosphere and the 6-DOF derivative (boost-model.md 3-6)."""
+"""Boost vehicle data, propulsion, atmosphere and the 6-DOF derivative (docs/model/boost.md 3-6)."""
 import math
 
 import pytest

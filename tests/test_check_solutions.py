@@ -1,4 +1,4 @@
-"""Appendix D.3.2 check solutions with their conditions (reentry-model.md 13.5)."""
+"""Appendix D.3.2 check solutions with their conditions (docs/model/reentry.md 13.5)."""
 import math
 
 import pytest
@@ -9,7 +9,7 @@ from sim_server.scenario.model import (Controller, GliderVehicle, InitialState, 
 from sim_server.simulation import Simulation
 
 D = math.radians
-IX, IY, IZ = 1.0, 5.725, 6.385          # the study vehicle's inertia ratios (reentry-model.md 5)
+IX, IY, IZ = 1.0, 5.725, 6.385          # the study vehicle's inertia ratios (docs/model/reentry.md 5)
 
 
 def _scenario(model, initial, dt, t_end, controller=Controller(enabled=False), commands=()):

@@ -1,4 +1,4 @@
-"""Command semantics: set / step / ramp at frame boundaries (product.md, Contracts: Commands)."""
+"""Command semantics: set / step / ramp at frame boundaries (docs/design.md 3)."""
 import math
 
 import pytest

@@ -1,6 +1,6 @@
 """The h-V corridor lines against values computed here independently, and the spec's table.
 
-The independent values use only the formulas of reentry-model.md 3.3, 5, 7 and 11.1 written out
+The independent values use only the formulas of docs/model/reentry.md 3.3, 5, 7 and 11.1 written out
 again in plain `math` (above 65,000 ft rho = 0.002378 exp(-h/23,600); T = 354.35 R above
 250,000 ft; a = 49.02 sqrt(T)), solved by fixed-point iteration instead of the module's
 bisection. Table 11.1 ([D] values of the spec, rounded to 100 ft) is checked within 150 ft.

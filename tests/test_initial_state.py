@@ -1,4 +1,4 @@
-"""Appendix D.3 initial conditions (reentry-model.md 8.2 and 13.4.4)."""
+"""Appendix D.3 initial conditions (docs/model/reentry.md 8.2 and 13.4.4)."""
 import math
 
 import pytest

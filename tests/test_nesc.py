@@ -1,7 +1,7 @@
-"""NASA NESC atmospheric check cases 1-10 (checkcases.md): the pass bar, its power, the model.
+"""NASA NESC atmospheric check cases 1-10 (docs/model/checkcases.md): the pass bar, its power, the model.
 
 The reference data are the downsampled copy under tests/data/nesc (1-s rows, compared
-columns; written by tests/data/nesc/make_downsampled.py from shared/data/nesc). Each case is
+columns; written by tests/data/nesc/make_downsampled.py from NASA's 0.1-s files). Each case is
 flown once per session at the shipped step (RK4, 5 ms).
 """
 from __future__ import annotations
@@ -22,7 +22,6 @@ from sim_server.verify import nesc
 from sim_server.verify.nesc_columns import COLUMN_NAMES, KT_FT_S, nesc_columns
 
 DATA = Path(__file__).resolve().parent / "data" / "nesc"
-SHARED = Path(__file__).resolve().parents[2] / "shared" / "data" / "nesc"
 DEG = math.pi / 180.0
 ALL_CASES = tuple(nesc.CASES)
 REQUIRED = [v.name for v in nesc.VARIABLES if v.required]
@@ -55,7 +54,7 @@ def test_downsampled_copy_is_complete_and_small():
     assert total < 400_000
     assert nesc.cases_with_data(DATA) == list(ALL_CASES)
     sims = {c: sorted(nesc.reference_files(DATA, c)) for c in ALL_CASES}
-    assert sims[2] == sims[3] == [1, 2, 4, 5, 6]          # no sim 3 (checkcases.md 7)
+    assert sims[2] == sims[3] == [1, 2, 4, 5, 6]          # no sim 3 (docs/model/checkcases.md 7)
     assert sims[4] == sims[5] == [2, 4, 5, 6]
     for c in (1, 6, 7, 8, 9, 10):
         assert sims[c] == [1, 2, 3, 4, 5, 6]
@@ -66,19 +65,32 @@ def test_downsampled_copy_is_complete_and_small():
     assert cols["bodyAngularRateWrtEi_deg_s_Pitch"][0] == 20.0
 
 
-@pytest.mark.skipif(not SHARED.is_dir(), reason="shared/data/nesc not present")
-def test_downsampled_copy_is_what_the_script_writes(tmp_path, monkeypatch):
-    # make_downsampled.py must reproduce the committed bytes from the compact copy
+def test_downsampled_copy_is_what_the_script_writes(tmp_path):
+    # make_downsampled.py must reproduce the committed bytes from a 0.1-s file. NASA's 0.1-s
+    # originals are not in the repository, so one is rebuilt here from the committed rows: the
+    # whole-second rows as committed, rows 0.1 s after each that must be dropped, and a column
+    # the bar does not compare, which must be dropped too.
+    import gzip
     import importlib.util
     spec = importlib.util.spec_from_file_location("make_downsampled",
                                                   DATA / "make_downsampled.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     for case in (1, 3, 9):
-        folder = nesc.CASES[case][0]
         for sim, committed in nesc.reference_files(DATA, case).items():
+            rows = list(csv.reader(gzip.open(committed, "rt", newline="")))
+            header, data = rows[0], rows[1:]
+            src = tmp_path / committed.name[:-3]
+            with open(src, "w", newline="") as fh:
+                w = csv.writer(fh, lineterminator="\n")
+                w.writerow(header[:1] + ["notCompared_ft"] + header[1:])
+                for k, row in enumerate(data):
+                    t = float(row[0])
+                    w.writerow([row[0], "9.9"] + row[1:])
+                    if k + 1 < len(data):             # 0.1 s later: must not be picked
+                        w.writerow([f"{t + 0.1:.1f}", "9.9"] + ["1.0"] * (len(row) - 1))
             out = tmp_path / committed.name
-            mod.downsample(SHARED / folder / committed.name[:-3], out)
+            mod.downsample(src, out)
             assert out.read_bytes() == committed.read_bytes(), committed.name
 
 
@@ -94,7 +106,7 @@ def test_case_passes_the_bar(flown, case):
     assert not [r for r in c.results if r.status in ("missing", "skipped")]
     fails = _failures(c)
     assert not fails, [nesc.format_line(r) for r in fails.values()]
-    # and with a large margin (checkcases.md 10: a correct model uses a few % of it)
+    # and with a large margin (docs/model/checkcases.md 10: a correct model uses a few % of it)
     assert max(r.margin_use for r in c.results) < 0.1
     if case == 3:
         assert {"aero_bodyMoment_ftlbf_L", "aero_bodyMoment_ftlbf_M",
@@ -103,12 +115,12 @@ def test_case_passes_the_bar(flown, case):
 
 @pytest.mark.parametrize("case", (2, 3, 6, 9))
 def test_case_still_passes_with_a_0_1_s_step(flown, case):
-    # checkcases.md 8: RK4 in ECI with a quaternion passes the bar even at 0.1 s
+    # docs/model/checkcases.md 8: RK4 in ECI with a quaternion passes the bar even at 0.1 s
     c = flown(case, ('integration.dt="0.1 s"', 'integration.frame_rate="10 Hz"'))
     assert not _failures(c), [nesc.format_line(r) for r in _failures(c).values()]
 
 
-# End states from checkcases.md 6 (SIM 5 at 30 s): a check independent of the band.
+# End states from docs/model/checkcases.md 6 (SIM 5 at 30 s): a check independent of the band.
 END_STATES = {
     1: dict(altitudeMsl_ft=(15598.904, 0.01), longitude_deg=(5.7455e-5, 1e-9),
             feVelocity_ft_s_Y=(2.10101, 1e-4), feVelocity_ft_s_Z=(960.29306, 1e-3),
@@ -151,7 +163,7 @@ def test_end_state_matches_checkcases_section_6(flown, case):
 
 
 def test_initial_values_checkcases_section_2_and_6(flown):
-    # t = 0 cross-checks of checkcases.md 2, 6 (independent of the reference files)
+    # t = 0 cross-checks of docs/model/checkcases.md 2, 6 (independent of the reference files)
     r0 = flown(1).ours.rows[0]
     assert r0["gePosition_ft_X"] == pytest.approx(20955646.3255, abs=1e-4)
     assert r0["eiVelocity_ft_s_Y"] == pytest.approx(1528.10983, abs=1e-5)
@@ -178,7 +190,7 @@ def test_initial_values_checkcases_section_2_and_6(flown):
 
 
 # --------------------------------------------------------------------------------------------
-# The bar discriminates (checkcases.md 10): deliberately wrong model choices fail
+# The bar discriminates (docs/model/checkcases.md 10): deliberately wrong model choices fail
 
 
 WRONG = [
@@ -211,7 +223,7 @@ def test_wrong_model_choice_fails_the_bar(flown, case, overrides, must_fail, fac
 
 
 def test_brick_rate_frame_mixup_fails_narrowly(flown):
-    # checkcases.md 10: the weakest detection in the set, Euler roll excess ~0.8 x tol
+    # docs/model/checkcases.md 10: the weakest detection in the set, Euler roll excess ~0.8 x tol
     fails = _failures(flown(2, ('initial.rates_frame="inertial"',)))
     assert "eulerAngle_deg_Roll" in fails
     assert 0.5 < fails["eulerAngle_deg_Roll"].normalized < 1.5

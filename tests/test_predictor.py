@@ -1,5 +1,5 @@
 """The panel's predictor (3-DOF point mass, held alpha / Euler bank, numpy batch) against the full
-6-DOF model, and its footprint against the report's Fig. 4.2 (reentry-model.md 11.2).
+6-DOF model, and its footprint against the report's Fig. 4.2 (docs/model/reentry.md 11.2).
 
 Measured here (2 vCPU VM; printed with -s):
 
@@ -11,7 +11,7 @@ Measured here (2 vCPU VM; printed with -s):
 - Fig. 4.2 footprint from the 185 s state of the fig42 initial condition (24,000 ft/s,
   300,000 ft, gamma -1 deg, alpha 15 deg, flown wings level to the bottom of the first skip as
   Case III is), each bank held from there to 100,000 ft. The report (Table 5.1, §5.3.2): range
-  7,450 n.mi. wings level (Case II; 7,511 with the complete transport term, reentry-model.md
+  7,450 n.mi. wings level (Case II; 7,511 with the complete transport term, docs/model/reentry.md
   13.2), 4,607 n.mi. at 45 deg (4,566 complete) with "roughly 1,600 n.mi." of cross range, the
   maximum lateral range near 45 deg, lateral axis +-3,000 n.mi. Here: wings level ~7,510 n.mi.,
   45 deg ~4,545 n.mi. with ~1,620 n.mi. cross range, the largest cross range (5 deg steps) at

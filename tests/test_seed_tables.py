@@ -1,7 +1,7 @@
-"""The report's published tables (reentry-model.md 9) against both formulations.
+"""The report's published tables (docs/model/reentry.md 9) against both formulations.
 
 Every number below is a row of `udoftt verify seed`: the bars are set in sim_server.verify.seed
-(production: the work item's bars; reference: reentry-model.md 13.5). Cells the specification
+(production: the work item's bars; reference: docs/model/reentry.md 13.5). Cells the specification
 marks as misprinted, reconstructed or hand-calculated carry status "reported" and are listed
 but not failed; a reported cell that starts to pass is fine, a new failure is not.
 """
@@ -44,7 +44,7 @@ def test_table_5_1_reference(seed_report):
     rows = _rows(seed_report, "Table 5.1 reference")
     _assert_all_pass(rows)
     by = {(c.case, c.item): c for c in rows}
-    # the reproduction values of reentry-model.md 9.1, to the printed digit
+    # the reproduction values of docs/model/reentry.md 9.1, to the printed digit
     assert round(by[("case1", "first min h_ft")].ours) == 206_715
     assert round(by[("case2", "first min h_ft")].ours) == 207_376
     assert round(by[("case3", "end lon_deg")].ours, 2) == 49.20

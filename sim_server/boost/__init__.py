@@ -1,4 +1,4 @@
-"""Boost to orbit: Martinsen (1968), boost-model.md; validation in docs/validation/boost.md.
+"""Boost to orbit: Martinsen (1968), docs/model/boost.md; validation in docs/validation/boost.md.
 
 Modules: ``orbital`` (Appendices I/II, required velocity), ``vehicle`` (stage, Table 4 and
 aerodynamic data), ``propulsion``, ``aero``, ``autopilot`` (AGC), ``guidance`` (phases and

@@ -1,4 +1,4 @@
-"""Aerodynamic coefficients of a stage from its Mach tables (boost-model.md section 4).
+"""Aerodynamic coefficients of a stage from its Mach tables (docs/model/boost.md section 4).
 
 Linear in Mach, end values held. Returns (C_A, C_N_alpha per rad, X_CP ft from the nose).
 """

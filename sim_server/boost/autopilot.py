@@ -1,4 +1,4 @@
-"""Automatic-gain-control (AGC) autopilot, Martinsen (1968) eqs. (26)-(31), boost-model.md 7.
+"""Automatic-gain-control (AGC) autopilot, Martinsen (1968) eqs. (26)-(31), docs/model/boost.md 7.
 
 Gains are recomputed every step from the current mass properties, q, C_N_alpha, X_CP and
 thrust so that each axis, linearised as eq. (27), behaves as s^2 + 2 zeta wn s + wn^2:

@@ -1,4 +1,4 @@
-"""Variable-mass 6-DOF boost derivative (Martinsen 1968 eqs. 14-25; boost-model.md section 6).
+"""Variable-mass 6-DOF boost derivative (Martinsen 1968 eqs. 14-25; docs/model/boost.md section 6).
 
 State (19 floats, `STATE_NAMES`): inertial position ft and velocity ft/s (x to the vernal
 equinox, z north; Greenwich on +x at t = 0), body-axis angular momentum H_xi, H_eta, H_zeta
@@ -7,7 +7,7 @@ vectors xi (roll, forward), eta (pitch, out of the left wing), zeta (= xi x eta)
 mass in slugs.
 
 cmd = (stage_index, delta_theta_rad, delta_psi_rad, delta_phi_rad, thrust_on), held over a
-step (G17). Thrust, mass properties (Table 4, linear in W), J2-J6 gravity, the USSA-62
+step (docs/model/boost.md 13, G17). Thrust, mass properties (Table 4, linear in W), J2-J6 gravity, the USSA-62
 atmosphere held at 180.65 K above 79 km' and the Mach-table aerodynamics are evaluated at
 every RK stage. Scalar ``math`` only, constants bound in closures, no dicts in the hot path;
 if `out` is a dict it receives the auxiliary quantities (not on the hot path).

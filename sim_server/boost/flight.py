@@ -1,4 +1,4 @@
-"""Fixed-step RK4 driver for the boost (boost-model.md sections 10 and 14.2-14.4).
+"""Fixed-step RK4 driver for the boost (docs/model/boost.md sections 10 and 14.2-14.4).
 
 Per step, in this order (section 14.3): staging (clock staging at the stage ignition times;
 the mass is set to the ignition weight and omega is kept, H = I_new omega), guidance phase

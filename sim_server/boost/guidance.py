@@ -1,4 +1,4 @@
-"""Boost guidance phases (Martinsen 1968 pp. 37-40; boost-model.md sections 8 and 14).
+"""Boost guidance phases (Martinsen 1968 pp. 37-40; docs/model/boost.md sections 8 and 14).
 
 Vertical rise until |V_RW| >= 150 ft/s; tilt at `tilt_rate` up to `tilt_deg` in the launch
 azimuth plane, held until the relative wind is `tilt_deg` from the vertical; gravity turn on
@@ -120,7 +120,7 @@ class BoostGuidance:
 
 
 def manual_command(r_vec, wind, alpha, beta, bank):
-    """Manual attitude hold (boost-model.md 14.13): the thrust axis at pitch `alpha` (toward the
+    """Manual attitude hold (docs/model/boost.md 14.13): the thrust axis at pitch `alpha` (toward the
     local vertical, alpha = gamma - theta) and yaw `beta` (toward the left, +eta side) from the
     relative wind, rolled by `bank` (right wing down positive) from wings level.
     Returns (c, eta_ref)."""

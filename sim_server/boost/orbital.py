@@ -1,6 +1,6 @@
 """Orbital elements (Martinsen 1968 Appendices I and II) and the required velocity (eqs. 32-37).
 
-boost-model.md sections 9, 12(a)-(b) and 14.10-14.11. Angles in radians, lengths in ft,
+docs/model/boost.md sections 9, 12(a)-(b) and 14.10-14.11. Angles in radians, lengths in ft,
 T = time since perigee passage in s, in [0, period). atan2 forms throughout so that i = 0
 and e -> 0 have no division by zero (for those, only the state round trip is meaningful).
 Scalar ``math`` only.
@@ -12,13 +12,13 @@ import math
 from sim_server.planet import zonal_gravity as _zg
 
 MU = _zg.MARTINSEN_MU_FT3_S2
-"""GM, ft^3/s^2 (IAU 1964), boost-model.md section 2."""
+"""GM, ft^3/s^2 (IAU 1964), docs/model/boost.md section 2."""
 A_E = _zg.MARTINSEN_A_FT
 """Equatorial radius, ft."""
 F_E = _zg.MARTINSEN_F
 """Flattening (altitude only)."""
 OMEGA_E = 7.2921151e-5
-"""Earth rotation rate, rad/s (boost-model.md section 1, [P])."""
+"""Earth rotation rate, rad/s (docs/model/boost.md section 1, [P])."""
 
 _TWO_PI = 2.0 * math.pi
 _SIN_I_EPS = 1e-9

@@ -1,4 +1,4 @@
-"""Staged propulsion (boost-model.md 5, G5): T = T_vac(t_b) - p_a A_e, mdot = T_vac/(g0 Isp).
+"""Staged propulsion (docs/model/boost.md 5, G5): T = T_vac(t_b) - p_a A_e, mdot = T_vac/(g0 Isp).
 
 T_vac is piecewise linear in the burn time t_b = t - t_ignition, zero once t_b reaches the
 stage's burn time (burn-out by burn time, section 14.2). The delivered thrust is clamped at 0.

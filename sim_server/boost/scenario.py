@@ -1,7 +1,7 @@
-"""Boost scenario files (``scenarios/boost01.toml`` ... ``boost16.toml``; boost-model.md 14.14).
+"""Boost scenario files (``scenarios/boost01.toml`` ... ``boost16.toml``; docs/model/boost.md 14.14).
 
 A boost scenario is recognised by ``[scenario] kind = "boost"``. Quantities are strings with
-a unit (product.md "Quantities", parsed by sim_server.units); bare numbers only where the
+a unit (docs/design.md 4, parsed by sim_server.units); bare numbers only where the
 quantity is dimensionless (eccentricity, zeta). Tables:
 
     [scenario]   name, title, description, kind = "boost", table3_case

@@ -14,7 +14,7 @@ from sim_server.scenario.model import Integration
 
 @dataclass(frozen=True)
 class BoostModelOptions:
-    """The model set of boost-model.md (sections 2-3), for `status` and session headers."""
+    """The model set of docs/model/boost.md (sections 2-3), for `status` and session headers."""
     formulation: str = "boost_6dof"
     shape: str = "oblate_earth"
     gravity: str = "j2_j6"

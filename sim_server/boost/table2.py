@@ -1,4 +1,4 @@
-"""Trajectory 1 against Martinsen's Table 2 (boost-model.md 11.2, 12(c), 14.4).
+"""Trajectory 1 against Martinsen's Table 2 (docs/model/boost.md 11.2, 12(c), 14.4).
 
 `compare(result)` returns rows (quantity, column, ours, thesis, error, tolerance, ok). The
 155.6-s "perigee alt." column is compared at the moment of perigee-radius acquisition for

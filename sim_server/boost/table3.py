@@ -1,7 +1,7 @@
 """Run Martinsen's Table 3 cases from their scenario files and tabulate the achieved orbits.
 
 ``python -m sim_server.boost.table3`` prints the markdown table of docs/validation/boost.md.
-Terminal box (boost-model.md 12(d)): |da|/a <= 0.3 %, |de| <= 0.0015, |di| <= 0.05 deg,
+Terminal box (docs/model/boost.md 12(d)): |da|/a <= 0.3 %, |de| <= 0.0015, |di| <= 0.05 deg,
 |V_go| < 10 ft/s at cut-off.
 """
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Martinsen (1968) boost vehicle data: stages, Table 4 mass properties, geometry.
 
-boost-model.md sections 4-5. Everything here is plain tuples so the derivative can bind it
-into closures. "[P]" data are the proposals of boost-model.md (the thesis's Figs. 13-15 are
+docs/model/boost.md sections 4-5. Everything here is plain tuples so the derivative can bind it
+into closures. "[P]" data are the proposals of docs/model/boost.md (the thesis's Figs. 13-15 are
 lost), tuned there to Table 2; this module documents but does not change them.
 """
 from __future__ import annotations
@@ -63,7 +63,7 @@ def mass_properties(w_lb):
 
 @dataclass(frozen=True)
 class Stage:
-    """One stage (boost-model.md section 5 [P] table, 6-DOF geometry and section 4 aero)."""
+    """One stage (docs/model/boost.md section 5 [P] table, 6-DOF geometry and section 4 aero)."""
     ignition_s: float
     ignition_weight_lb: float
     burn_time_s: float                  # thrust ends at this burn time (section 14.2)

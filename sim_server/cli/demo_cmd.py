@@ -1,7 +1,7 @@
 """`udoftt demo`: the README's main job, on one headless machine.
 
 Starts a server on Case III (flown as `case2` plus the console's scripted 185 s bank step, as
-product.md's contract says), the scripted console and the panel with the web viewer; prints
+docs/design.md 3 says), the scripted console and the panel with the web viewer; prints
 the viewer's URL; waits for the flight to end; prints the Table 5.1 summary and where the
 session and the .rrd were saved. Every part is a separate process, as in a real installation.
 `udoftt demo boost` does the same for Martinsen's trajectory 1 with a console takeover

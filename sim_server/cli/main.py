@@ -1,6 +1,6 @@
 """`udoftt`: the one entry point. Each subcommand lives in its own module under sim_server.cli.
 
-Exit codes (product.md): 0 success, 1 a verification or replay mismatch, 2 bad input, 3 a
+Exit codes (docs/design.md 7): 0 success, 1 a verification or replay mismatch, 2 bad input, 3 a
 runtime failure the user can act on. Bad input never prints a traceback.
 """
 from __future__ import annotations

@@ -17,7 +17,7 @@ def add_parser(sub) -> None:
     p.add_argument("--no-plots", action="store_true", help="skip the plots")
     p.add_argument("--data", metavar="DIR",
                    help="nesc: folder of the NESC reference trajectories (default: "
-                   "$UDOFTT_NESC_DATA, ../shared/data/nesc, else the tests' 1-s copy)")
+                   "$UDOFTT_NESC_DATA, else the repository's 1-s copy in tests/data/nesc)")
     p.set_defaults(func=run)
 
 

@@ -1,4 +1,4 @@
-"""Frames and attitude parameterisations (reentry-model.md 2, Eqs. 3.22-3.32).
+"""Frames and attitude parameterisations (docs/model/reentry.md 2, Eqs. 3.22-3.32).
 
 Matrices are row-major 9-tuples `C_a_from_b` that map components in frame b to frame a:
 `v_a = C_a_from_b @ v_b`. Quaternions are scalar-first `(q0, q1, q2, q3)` and describe the
@@ -55,7 +55,7 @@ def rot_z(a: float) -> Mat3:
 
 
 def C_ned_from_ecef_spherical(lat_rad: float, lon_rad: float) -> Mat3:
-    """L_ES/E = Ry(-90 deg) Ry(-lat) Rz(lon) for geocentric latitude (reentry-model.md 2)."""
+    """L_ES/E = Ry(-90 deg) Ry(-lat) Rz(lon) for geocentric latitude (docs/model/reentry.md 2)."""
     sl, cl = math.sin(lat_rad), math.cos(lat_rad)
     so, co = math.sin(lon_rad), math.cos(lon_rad)
     return (-sl * co, -sl * so, cl, -so, co, 0.0, -cl * co, -cl * so, -sl)

@@ -1,4 +1,4 @@
-"""Initial state from the report's terms (App. D.3, reentry-model.md 8.2).
+"""Initial state from the report's terms (App. D.3, docs/model/reentry.md 8.2).
 
 The report gives altitude, inertial speed, relative flight-path angle gamma, latitude,
 longitude, ground-track heading psi_T, alpha, beta, bank and inertial body rates. The

@@ -4,7 +4,7 @@ State vector (14 floats, `STATE_NAMES`): ECI position ft, ECI velocity ft/s, the
 C_body_from_eci (scalar first), inertial body rates p, q, r rad/s, integrated stagnation heat
 BTU/ft^2. ECI coincides with the earth-fixed frame at t = 0 (longitude 0 on the x axis).
 
-This is the same physics as the report's 12-state form (reentry-model.md 4, steps 1-11) in
+This is the same physics as the report's 12-state form (docs/model/reentry.md 4, steps 1-11) in
 other coordinates (13.4, "Production formulation"): no polar or vertical-attitude singularity
 in the state, and the complete transport rate. The Euler angles, alpha, beta and their rates
 are computed outputs that the ideal controller (section 6) acts on.

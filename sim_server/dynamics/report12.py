@@ -3,7 +3,7 @@
 State (13 floats, `STATE_NAMES`): body components u, v, w of the inertial velocity ft/s,
 inertial body rates p, q, r rad/s, Euler angles phi, theta, psi rad (psi unwrapped), altitude
 ft, geocentric latitude and longitude rad, integrated heat BTU/ft^2. The programme order is
-that of reentry-model.md section 4, steps 1-11 (Eqs. 3.37-3.81).
+that of docs/model/reentry.md section 4, steps 1-11 (Eqs. 3.37-3.81).
 
 This formulation exists to reproduce the published tables: with `omit_transport_vertical` it
 drops -lon_dot sin(lat) from the whole w_ES/E vector (13.2, 13.4.1), which the report's results

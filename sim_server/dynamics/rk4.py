@@ -3,7 +3,7 @@ from __future__ import annotations
 
 
 def rk4_step(f, t, y, h, cmd):
-    """One RK4 step of dy/dt = f(t, y, cmd) with the command held over the step (10, [REC])."""
+    """One RK4 step of dy/dt = f(t, y, cmd) with the command held over the step (docs/model/reentry.md 10)."""
     hh = 0.5 * h
     k1 = f(t, y, cmd)
     y2 = [a + hh * b for a, b in zip(y, k1)]

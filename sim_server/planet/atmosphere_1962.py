@@ -1,4 +1,4 @@
-"""The atmosphere programmed for NAVTRADEVCEN 801A (reentry-model.md 3.3, Eqs. 2.9-2.13).
+"""The atmosphere programmed for NAVTRADEVCEN 801A (docs/model/reentry.md 3.3, Eqs. 2.9-2.13).
 
 Temperature is piecewise linear in geometric altitude and constant above 250,000 ft; density is
 rho0 exp(-h / (H0 - X(h))) with the X(h) correction of Eq. 2.11. H0 = 31,600 ft is the reading

@@ -7,7 +7,7 @@ converted with the exact foot (0.3048 m), pound-force (4.4482216152605 N) and
 slug (1 lbf s^2/ft = 14.59390293720636 kg).
 
 ``us76`` -- U.S. Standard Atmosphere, 1976 (NOAA/NASA/USAF, NOAA-S/T 76-1562;
-NASA TM-X-74335), as checkcases.md section 4 requires.
+NASA TM-X-74335), as docs/model/checkcases.md section 4 requires.
 
 - -5 km to 86 km geometric: the seven geopotential layers of the standard's Table 4
   (base heights 0, 11, 20, 32, 47, 51, 71 km', lapse rates -6.5, 0, +1.0, +2.8, 0,
@@ -51,7 +51,7 @@ equations; that is *not* reproduced. What is done instead (approximate):
   isothermally-hydrostatic in geopotential (it tends to a tiny non-zero limit).
 
 ``ussa62_isothermal_180k`` -- U.S. Standard Atmosphere, 1962 (COESA), the
-Martinsen (1968) boost model's atmosphere, as boost-model.md section 3 decides:
+Martinsen (1968) boost model's atmosphere, as docs/model/boost.md section 3 decides:
 geopotential layers 288.15 K with -6.5 K/km' to 11 km'; 0 to 20; +1.0 to 32;
 +2.8 to 47; 0 to 52; -2.0 to 61; -4.0 to 79 km'; then 180.65 K isothermal at
 *all* higher altitudes (the thesis's Table 2 Mach numbers imply 180-181 K up to
@@ -59,7 +59,7 @@ geopotential layers 288.15 K with -6.5 K/km' to 11 km'; 0 to 20; +1.0 to 32;
 Same constants as 1976 (R*, M0, g0, r0, sea-level values), so up to 51 km' it is
 identical to ``us76``. Same clamp below -5 km.
 
-Pure functions, scalar floats, ``math`` only (product.md, Determinism).
+Pure functions, scalar floats, ``math`` only (docs/design.md 1).
 """
 
 import bisect
@@ -110,7 +110,7 @@ _US76_H_M = (0.0, 11000.0, 20000.0, 32000.0, 47000.0, 51000.0, 71000.0)
 _US76_L_K_M = (-0.0065, 0.0, 0.0010, 0.0028, 0.0, -0.0028, -0.0020)
 
 # 1962 standard: same shape, with 47-52 isothermal, -2.0 to 61, -4.0 to 79 km',
-# then isothermal 180.65 K (boost-model.md section 3).
+# then isothermal 180.65 K (docs/model/boost.md section 3).
 _US62_H_M = (0.0, 11000.0, 20000.0, 32000.0, 47000.0, 52000.0, 61000.0, 79000.0)
 _US62_L_K_M = (-0.0065, 0.0, 0.0010, 0.0028, 0.0, -0.0020, -0.0040, 0.0)
 
@@ -385,7 +385,7 @@ def ussa62_isothermal_180k(alt_ft):
     """U.S. Standard Atmosphere 1962 to 79 km', then 180.65 K isothermal above.
 
     Returns (T_R, p_lbf_ft2, rho_slug_ft3, a_ft_s) at geometric altitude ``alt_ft``
-    (boost-model.md section 3). Below 90 km the 1962 standard's kinetic and
+    (docs/model/boost.md section 3). Below 90 km the 1962 standard's kinetic and
     molecular-scale temperatures coincide (M = M0), and above 79 km' the model holds
     that temperature, so T is returned as is. a = sqrt(1.4 R T): 883.99 ft/s at
     180.65 K.

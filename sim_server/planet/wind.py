@@ -2,9 +2,9 @@
 
 Every function returns (north_ft_s, east_ft_s, down_ft_s), the air mass's own
 velocity: a wind "from the west" moves the air toward the east, so east > 0
-(checkcases.md section 4). The air-relative velocity is v_air = v_earth - w_ned.
+(docs/model/checkcases.md section 4). The air-relative velocity is v_air = v_earth - w_ned.
 
-Pure functions on scalar floats, ``math`` only (product.md, Determinism).
+Pure functions on scalar floats, ``math`` only (docs/design.md 1).
 """
 
 import math
@@ -26,7 +26,7 @@ def wind_profile_ned(alt_ft, profile):
     linearly; below the first row and above the last the end row is held. NESC
     case 8 (from the west, -20 ft/s at sea level to 70 ft/s at 30,000 ft) is
     ((0.0, 0.0, -20.0, 0.0), (30000.0, 0.0, 70.0, 0.0)).
-    Altitude here is height above the ellipsoid (checkcases.md section 11.8: no
+    Altitude here is height above the ellipsoid (docs/model/checkcases.md section 11.8: no
     geoid is modelled). Raises ValueError for an empty profile.
     """
     n_rows = len(profile)
@@ -56,7 +56,7 @@ def wind_profile_ned(alt_ft, profile):
 
 
 def wind_navtradevcen_1962(alt_ft, lat_rad):
-    """Mean winter westerly of NAVTRADEVCEN 801A (reentry-model.md section 3.4, Eq. 2.14).
+    """Mean winter westerly of NAVTRADEVCEN 801A (docs/model/reentry.md section 3.4, Eq. 2.14).
 
     W_E = [30 + 17,280/(144 + (35 - 0.001 h)^4) + 300,000/(1,500 + (20 - 0.0001 h)^4)]
     * |sin 2 lat| ft/s with h in ft; W_N = W_D = 0. The 4/4 reading of the OCR's

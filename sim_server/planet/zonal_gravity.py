@@ -1,14 +1,14 @@
 """Gravitation from zonal harmonics J2..J6 in Earth-fixed Cartesian coordinates.
 
-Sign convention (Martinsen 1968 eq. 1, boost-model.md section 2; also the NESC J2
-model of checkcases.md section 3): the potential is positive,
+Sign convention (Martinsen 1968 eq. 1, docs/model/boost.md section 2; also the NESC J2
+model of docs/model/checkcases.md section 3): the potential is positive,
 
     U = (mu/r) [1 - sum_{n=2..6} J_n (a/r)^n P_n(u)],   u = z/r = sin(geocentric lat),
 
 and the gravitational acceleration is g = +grad U. With this convention the Earth's
 J2 is positive (oblate) and J3 negative (the "pear" with the southern bulge).
 
-Closed form of the gradient (boost-model.md section 2, checked here against finite
+Closed form of the gradient (docs/model/boost.md section 2, checked here against finite
 differences of U), with rho = a/r:
 
     g_x = -(mu x/r^3) [1 - sum J_n rho^n P'_{n+1}(u)]          (g_y: same with y)
@@ -19,10 +19,10 @@ d/dz [r^-(n+1) P_n(z/r)] = -(n+1) r^-(n+2) P_{n+1}(u). For n = 2 it is exactly t
 NESC form g = -mu r_vec/r^3 (1 + k (1 - 5 z^2/r^2)) (x, y) and (3 - 5 z^2/r^2) (z),
 k = 1.5 J2 (a/r)^2.
 
-Only mass attraction: no centrifugal term (checkcases.md section 1,
+Only mass attraction: no centrifugal term (docs/model/checkcases.md section 1,
 ``localGravity``). Units follow the arguments (ft, ft^3/s^2 -> ft/s^2). The
 Legendre polynomials are written out (Horner in u^2) for n <= 7: no loops, no
-arrays, ``math`` only (product.md, Determinism).
+arrays, ``math`` only (docs/design.md 1).
 """
 
 import math
@@ -31,7 +31,7 @@ FT_M = 0.3048
 """Metres per foot, exact."""
 
 # --- Era constants proposed for the Martinsen (1968) boost model --------------------
-# boost-model.md section 2, table "[P]": the thesis prints none of them. IAU 1964
+# docs/model/boost.md section 2, table "[P]": the thesis prints none of them. IAU 1964
 # GM and a_e; Kozai (1964) J2..J6 in the sign convention above. The choice is
 # immaterial to that model's tolerances (J3-J6 together ~2.7e-4 ft/s^2 at the surface).
 
@@ -51,7 +51,7 @@ KOZAI1964_J6 = 0.646e-6
 def gravity_j2(x_ft, y_ft, z_ft, mu_ft3_s2, a_ft, j2):
     """J2 gravitational acceleration (gx, gy, gz) ft/s^2 at ECEF/ECI position (ft).
 
-    checkcases.md section 3: with k = 1.5 J2 (a/r)^2,
+    docs/model/checkcases.md section 3: with k = 1.5 J2 (a/r)^2,
     g_x,y = -mu (x, y)/r^3 (1 + k (1 - 5 z^2/r^2)),  g_z = -mu z/r^3 (1 + k (3 - 5 z^2/r^2)).
     """
     r2 = x_ft * x_ft + y_ft * y_ft + z_ft * z_ft
@@ -68,7 +68,7 @@ def gravity_j2(x_ft, y_ft, z_ft, mu_ft3_s2, a_ft, j2):
 def gravity_zonal(x_ft, y_ft, z_ft, mu_ft3_s2, a_ft, j2, j3, j4, j5, j6):
     """Zonal J2..J6 gravitational acceleration (gx, gy, gz) ft/s^2 at position (ft).
 
-    g = grad U with U as in the module docstring (boost-model.md section 2, eq. 1-5).
+    g = grad U with U as in the module docstring (docs/model/boost.md section 2, eq. 1-5).
     Pass zeros for the unwanted terms (all zero: inverse-square).
     """
     r2 = x_ft * x_ft + y_ft * y_ft + z_ft * z_ft

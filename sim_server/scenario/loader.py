@@ -103,7 +103,7 @@ _PROFILE_KEYS = ("altitude", "north", "east", "down")
 # Keys handled while following `extends`; they are not part of a resolved document.
 _EXTENDS_KEYS = ("extends", "replace_commands")
 
-# Command ranges (deg), reentry-model / product.md "Commands".
+# Command ranges (deg), docs/design.md 3.
 _COMMAND_LIMITS_DEG = {"alpha": (-10.0, 50.0), "beta": (-20.0, 20.0), "bank": (-180.0, 180.0)}
 _MAX_EXTENDS_DEPTH = 32
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
@@ -900,7 +900,7 @@ class _Builder:
         return dataclasses.replace(d, **changes)
 
     def generic_vehicle(self, doc: dict) -> GenericVehicle:
-        """``kind = "generic"``: a rigid body defined inline (checkcases.md 5)."""
+        """``kind = "generic"``: a rigid body defined inline (docs/model/checkcases.md 5)."""
         P = ("vehicle",)
         t = self.kind_keys(doc, P, "kind", "generic", _GENERIC_KEYS, {"glider": _GLIDER_KEYS})
         d = GenericVehicle()
@@ -1026,7 +1026,7 @@ class _Builder:
                      for i, v in enumerate(arr))
 
     def initial_nesc(self, doc: dict) -> InitialState:
-        """``form = "nesc"`` (checkcases.md 1): geodetic position, NED Earth-relative velocity,
+        """``form = "nesc"`` (docs/model/checkcases.md 1): geodetic position, NED Earth-relative velocity,
         3-2-1 Euler angles of the body w.r.t. NED, body rates."""
         P = ("initial",)
         t = self.kind_keys(doc, P, "form", "nesc", _NESC_INITIAL_KEYS,

@@ -13,7 +13,7 @@ SHAPES = ("sphere", "wgs84")
 GRAVITY_MODELS = ("inverse_square", "constant", "j2", "j2_j6", "none")  # none: check solutions
 ATMOSPHERES = ("navtradevcen_1962", "us76", "ussa62_isothermal_180k", "vacuum")  # vacuum: check solutions
 WIND_MODELS = ("none", "navtradevcen_1962", "constant", "profile")
-# Table 6.1 simplifications, by name (reentry-model.md 8.4).
+# Table 6.1 simplifications, by name (docs/model/reentry.md 8.4).
 SIMPLIFICATIONS = (
     "s1_drop_ver_dot",            # drop Vdot_er from Eq. 3.73 (S1)
     "s2_drop_transport_ver",      # also drop w_B/ES x V_er: (Vdot_a)_B = (Vdot)_B (S2)
@@ -44,16 +44,16 @@ class WindModel:
 class ModelOptions:
     formulation: str = "production"
     shape: str = "sphere"
-    radius_ft: float = 20_860_000.0          # sphere radius R0 (reentry-model.md 3.1)
+    radius_ft: float = 20_860_000.0          # sphere radius R0 (docs/model/reentry.md 3.1)
     rotation: bool = True
-    rotation_rate_rad_s: float = 7.292e-5    # App. D value (reentry-model.md 13.4.3)
+    rotation_rate_rad_s: float = 7.292e-5    # App. D value (docs/model/reentry.md 13.4.3)
     gravity: str = "inverse_square"
     g0_ft_s2: float = 32.17                  # g at r = R0 for inverse_square
     g_constant_ft_s2: float = 31.2643        # for gravity = constant (S3, Eq. 6.5)
     gm_ft3_s2: float | None = None           # None: g0 R0^2 for the sphere
     atmosphere: str = "navtradevcen_1962"
     wind: WindModel = field(default_factory=WindModel)
-    omit_transport_vertical: bool = False    # reentry-model.md 13.2
+    omit_transport_vertical: bool = False    # docs/model/reentry.md 13.2
     simplifications: tuple[str, ...] = ()
 
     @property
@@ -69,7 +69,7 @@ class ModelOptions:
 
 @dataclass(frozen=True)
 class GliderVehicle:
-    """The NAVTRADEVCEN 801A study glider (reentry-model.md 5): trimmed C_X, C_Z, no moments."""
+    """The NAVTRADEVCEN 801A study glider (docs/model/reentry.md 5): trimmed C_X, C_Z, no moments."""
     name: str = "navtradevcen_glider"
     wing_loading_psf: float = 23.6
     gx: float = -0.66    # (Iy - Iz)/Ix
@@ -82,16 +82,16 @@ class GliderVehicle:
     cz1m: float = 2.063
     cz2: float = 1.166
     cz2m: float = -2.298
-    mach_floor: float = 2.0               # coefficients held below this Mach (13.4.12)
-    heating_k: float = 2.50e-8            # Q = K sqrt(rho/R_N) V^3 (reentry-model.md 7)
-    # Placeholder absolute values (labelled as such, reentry-model.md 5): keep W/S = 23.6.
+    mach_floor: float = 2.0               # held below this Mach (docs/model/reentry.md 13.4.12)
+    heating_k: float = 2.50e-8            # Q = K sqrt(rho/R_N) V^3 (docs/model/reentry.md 7)
+    # Placeholder absolute values (labelled as such, docs/model/reentry.md 5): keep W/S = 23.6.
     ref_area_ft2: float = 330.0
     weight_lb: float = 7788.0
 
 
 @dataclass(frozen=True)
 class GenericVehicle:
-    """A rigid body defined inline in the scenario (NESC check cases, checkcases.md 5).
+    """A rigid body defined inline in the scenario (NESC check cases, docs/model/checkcases.md 5).
 
     Inertia about the centre of mass in body axes (x forward, y right, z down). The products
     are the integrals Ixy = int x y dm, Ixz = int x z dm, Iyz = int y z dm, so the tensor is
@@ -148,7 +148,7 @@ class GenericVehicle:
 
 @dataclass(frozen=True)
 class Controller:
-    """Ideal three-axis alpha/beta/bank controller (reentry-model.md 6, Eqs. 4.39-4.41)."""
+    """Ideal three-axis alpha/beta/bank controller (docs/model/reentry.md 6, Eqs. 4.39-4.41)."""
     wn_rad_s: float = 0.3
     zeta: float = 0.7
     enabled: bool = True     # off: torque-free body (App. D.3.2 check solution 1)
@@ -169,7 +169,7 @@ class InitialState:
     bank_rad: float = 0.0
     body_rates_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rates_frame: str = "inertial"         # inertial | earth
-    # form = "nesc" (checkcases.md 1, "Initial-condition convention"): geodetic latitude,
+    # form = "nesc" (docs/model/checkcases.md 1, "Initial-condition convention"): geodetic latitude,
     # longitude and altitude above the ellipsoid or sphere (the fields above), Earth-relative
     # velocity in NED, 3-2-1 Euler angles of the body w.r.t. NED and body rates (body_rates_rad_s,
     # relative to the Earth when rates_frame = "earth"). speed .. bank are unused then.

@@ -348,7 +348,7 @@ class Server:
 
     def _check_limits(self, out: dict) -> None:
         if self.vehicle != schema.VEHICLE_GLIDER:
-            return                # the h-V diagram's limits (reentry-model.md 11.1) are the glider's
+            return                # the h-V diagram's limits (docs/model/reentry.md 11.1) are the glider's
         for kind, value, limit in (("limit_heating", out.get("heat_btu_ft2_s"), schema.HEATING_LIMIT_BTU_FT2_S),
                                    ("limit_qbar", out.get("qbar_psf"), schema.QBAR_LIMIT_PSF),
                                    ("limit_load_factor", out.get("load_factor_g"), schema.LOAD_FACTOR_LIMIT_G)):

@@ -1,4 +1,4 @@
-"""Session files: append-only msgpack records (product.md, Session files).
+"""Session files: append-only msgpack records (docs/design.md 6).
 
 Every record is a map with a `type`: header | command | control | state | event | trailer.
 The header carries everything needed to re-fly the session: the full scenario text, the

@@ -1,4 +1,4 @@
-"""Trimmed aerodynamics of the NAVTRADEVCEN 801A study glider (reentry-model.md 5, Eqs. 5.3-5.4).
+"""Trimmed aerodynamics of the NAVTRADEVCEN 801A study glider (docs/model/reentry.md 5, Eqs. 5.3-5.4).
 
 C_X = -0.025, C_Y = 0, C_Z = 0.0325 - (0.401 + 2.063/M) a - (1.166 - 2.298/M) a|a| (a in rad),
 no aerodynamic moments. The Mach terms are singular at M -> 0 and the a|a| coefficient changes

@@ -1,4 +1,4 @@
-"""The report's published numbers (reentry-model.md 9), as transcribed, with readings applied.
+"""The report's published numbers (docs/model/reentry.md 9), as transcribed, with readings applied.
 
 Keys: h_ft, v_ft_s (|V_E|, relative), gamma_deg, t_s, heat (BTU/ft^2 s), qbar_psf, lon_deg,
 lat_deg, heading_deg (psi_T), range_nmi. `SUSPECT` marks cells that the specification calls
@@ -27,7 +27,7 @@ TABLE_5_1 = {
     },
 }
 
-# Table 6.1 (simplifications of Case III), with the 5->9 OCR readings of reentry-model.md 9.3.
+# Table 6.1 (simplifications of Case III), with the 5->9 OCR readings of docs/model/reentry.md 9.3.
 TABLE_6_1 = {
     "s1": {
         "min": {"h_ft": 207_291, "v_ft_s": 22_385, "gamma_deg": 0.0583, "t_s": 185, "qbar_psf": 91.3, "heat": 239},
@@ -102,7 +102,7 @@ TABLE_6_2 = {
 }
 
 # Cells the specification marks as reconstructed, misprinted or hand-calculated
-# (reentry-model.md 9.1-9.4, 13.3): (table key, row, column) -> reason.
+# (docs/model/reentry.md 9.1-9.4, 13.3): (table key, row, column) -> reason.
 SUSPECT = {
     ("case1", "end", "range_nmi"): "hand-calculated; Eq. 5.10 from the printed lat/lon gives 7,342 (note c)",
     ("case2", "max", "h_ft"): "note (a): reproduction 276,871, possibly 276,812",
@@ -126,7 +126,7 @@ SUSPECT = {
 }
 
 # S1 as read here ("drop Vdot_er") barely moves the trajectory: the first maximum by -10 ft, not
-# the printed -42 ft (reentry-model.md 13.4.11). Its cells are reported, not failed.
+# the printed -42 ft (docs/model/reentry.md 13.4.11). Its cells are reported, not failed.
 for _row, _cells in TABLE_6_1["s1"].items():
     for _key in _cells:
         SUSPECT.setdefault(("s1", _row, _key), "S1 reading moves the first max -10 ft, not -42 (13.4.11)")

@@ -101,7 +101,7 @@ def write_seed_report(rep, docs: Path, plots: bool = True) -> Path:
         f"{len(rep.checks)} numbers: {n_fail} failed, {n_rep} reported (cells the specification "
         "marks as misprinted, reconstructed or hand-calculated, and known misses with their cause).",
         "",
-        "Two formulations, two sets of bars (reentry-model.md 13.5): the *reference* is the report's "
+        "Two formulations, two sets of bars (docs/model/reentry.md 13.5): the *reference* is the report's "
         "12-state Euler/lat/lon form with `omit_transport_vertical` on the report's 5-s grid "
         "(1-s steps for 185-206 s in Case III-type runs), judged with tight bars; *production* is "
         "the quaternion/Cartesian form with the complete transport rate at dt = 0.1 s, judged with "
@@ -110,7 +110,7 @@ def write_seed_report(rep, docs: Path, plots: bool = True) -> Path:
         "printed ranges were computed by hand.",
         "",
         "Heating is Q = K sqrt(rho/R_N) V^3 with K = 2.50e-8 and R_N = 0.5 ft (Lees's correlation "
-        "as read in reentry-model.md 7).",
+        "as read in docs/model/reentry.md 7).",
         "",
     ]
     for img in images:

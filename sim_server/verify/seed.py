@@ -1,6 +1,6 @@
 """`udoftt verify seed`: the report's Tables 5.1, 5.2, 6.1 and 6.2 against both formulations.
 
-Two sets of bars (reentry-model.md 13.5):
+Two sets of bars (docs/model/reentry.md 13.5):
 
 * reference: `report_12state` with `omit_transport_vertical`, on the report's 5-s grid (1-s
   steps for 185-206 s in Case III-type runs); tight bars from what a reproduction achieves;
@@ -46,7 +46,7 @@ def has_185_step(sc: Scenario) -> bool:
 
 
 def reference_variant(sc: Scenario, omit: bool = True) -> Scenario:
-    """The report's formulation on the report's grid (reentry-model.md 10)."""
+    """The report's formulation on the report's grid (docs/model/reentry.md 10)."""
     grid = (Integration(dt_s=5.0, frame_rate_hz=0.2, fine_dt_s=1.0, fine_from_s=185.0, fine_to_s=206.0)
             if has_185_step(sc) else Integration(dt_s=5.0, frame_rate_hz=0.2))
     model = replace(sc.model, formulation="report_12state", omit_transport_vertical=omit)

@@ -1,19 +1,19 @@
 """Write the downsampled NESC reference data used by tests/test_nesc.py.
 
-Reads the compact copy of the NESC check-case trajectories (``shared/data/nesc``, 0.1 s rows;
-see its README.md for the provenance: NASA/TM-2015-218675 via ``nasa/simupy-flight``) and
+Reads the compact copy of the NESC check-case trajectories (0.1 s rows; NASA/TM-2015-218675's
+files as redistributed in ``nasa/simupy-flight`` under ``NESC_data/Atmospheric_checkcases``) and
 writes, next to this script, the same folder and file names with
 
 - only the rows nearest t = 0, 1, ..., 30 s (within 0.005 s; 31 rows),
-- only ``time`` and the columns the pass bar compares (checkcases.md 9.4),
+- only ``time`` and the columns the pass bar compares (docs/model/checkcases.md 9.4),
 - every kept value as the original text, character for character,
 - gzip-compressed (``Atmos_NN_sim_KK.csv.gz``, mtime 0 so the bytes are reproducible).
 
 Usage (from the repository root)::
 
-    python tests/data/nesc/make_downsampled.py [SOURCE_DIR]
+    python tests/data/nesc/make_downsampled.py SOURCE_DIR
 
-SOURCE_DIR defaults to ``../shared/data/nesc`` relative to the repository.
+SOURCE_DIR is the folder holding the ``Atmos_NN_...`` case folders.
 """
 from __future__ import annotations
 
@@ -27,7 +27,6 @@ from pathlib import Path
 from sim_server.verify.nesc import CASES, SAMPLE_TIMES_S, TIME_MATCH_S, VARIABLE_NAMES
 
 HERE = Path(__file__).resolve().parent
-REPO = HERE.parents[2]
 
 
 def downsample(src: Path, dst: Path) -> int:
@@ -52,7 +51,10 @@ def downsample(src: Path, dst: Path) -> int:
 
 
 def main(argv: list[str]) -> int:
-    source = Path(argv[1]) if len(argv) > 1 else REPO.parent / "shared" / "data" / "nesc"
+    if len(argv) != 2:
+        print("usage: python tests/data/nesc/make_downsampled.py SOURCE_DIR", file=sys.stderr)
+        return 2
+    source = Path(argv[1])
     total = 0
     for case, (folder, _scenario) in CASES.items():
         for src in sorted((source / folder).glob(f"Atmos_{case:02d}_sim_*.csv")):
