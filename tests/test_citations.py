@@ -45,14 +45,14 @@ def tracked_text_files() -> list[Path]:
     return files
 
 
-def _tracked_basenames() -> set[str]:
-    global _BASENAMES
-    if _BASENAMES is None:
-        _BASENAMES = {p.name for p in tracked_text_files()}
-    return _BASENAMES
+def _tracked_paths() -> list[str]:
+    global _PATHS
+    if _PATHS is None:
+        _PATHS = [p.relative_to(ROOT).as_posix() for p in tracked_text_files()]
+    return _PATHS
 
 
-_BASENAMES = None
+_PATHS = None
 
 
 def section_numbers(doc: Path) -> set[str]:
@@ -86,8 +86,8 @@ def problems_in(path: Path, text: str) -> list[str]:
             name = m.group(1)
             if "://" in line[max(0, m.start() - 40):m.start()]:
                 continue                                    # part of a URL
-            if "/" not in name and name in _tracked_basenames():
-                continue                                    # a file name, e.g. "seed.md"
+            if any(t == name or t.endswith("/" + name) for t in _tracked_paths()):
+                continue                     # a file name or path tail, e.g. "validation/seed.md"
             if not ((ROOT / name).is_file() or (path.parent / name).is_file()):
                 found.append(f"{where}: cites {name}, which the repository does not contain")
         for m in _DOC_CITE.finditer(line):
@@ -151,5 +151,7 @@ def test_no_file_cites_a_document_the_repository_does_not_contain():
     assert len(files) > 50
     found = []
     for p in files:
+        if p == Path(__file__).resolve():
+            continue                          # this file's probes are bad citations on purpose
         found += problems_in(p, p.read_text(encoding="utf-8"))
     assert not found, "\n".join(found[:60]) + (f"\n... {len(found)} in all" if found else "")
