@@ -33,6 +33,11 @@ class PendingCommand:
     id: str = ""
     origin: str = ""
 
+    def to_list(self) -> list:
+        """Flat form for a snapshot record (PendingCommand(*the_list) reads it back)."""
+        return [self.kind, self.op, self.value_rad, self.rate_rad_s, self.mode, self.id,
+                self.origin]
+
 
 @dataclass
 class AppliedCommand:
@@ -64,6 +69,17 @@ class CommandState:
     def copy(self) -> "CommandState":
         return CommandState(self.alpha_rad, self.beta_rad, self.bank_rad, self.guidance_mode,
                             {k: Ramp(r.target_rad, r.rate_rad_s) for k, r in self.ramps.items()})
+
+    def to_record(self) -> dict:
+        """Flat form for a snapshot record."""
+        return {"alpha_rad": self.alpha_rad, "beta_rad": self.beta_rad, "bank_rad": self.bank_rad,
+                "guidance_mode": self.guidance_mode,
+                "ramps": {k: [r.target_rad, r.rate_rad_s] for k, r in self.ramps.items()}}
+
+    @classmethod
+    def from_record(cls, d: dict) -> "CommandState":
+        return cls(d["alpha_rad"], d["beta_rad"], d["bank_rad"], d["guidance_mode"],
+                   {k: Ramp(v[0], v[1]) for k, v in d["ramps"].items()})
 
     def as_tuple(self) -> tuple[float, float, float]:
         return (self.alpha_rad, self.beta_rad, self.bank_rad)

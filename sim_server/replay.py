@@ -18,8 +18,9 @@ from sim_server.scenario.loader import scenario_from_dict
 from sim_server.scenario.set_items import apply_set_items
 from sim_server.session.format import NOT_COMPARED, SessionError
 from sim_server.session.reader import Session
+from sim_server.session import archive
 from sim_server.session.writer import _plain
-from sim_server.simulation import Simulation, snapshot_from_record
+from sim_server.simulation import Simulation
 
 # recorded per-frame fields that describe the driver, not the flight
 _SKIP = set(NOT_COMPARED) | {"type", "run_state", "server"}
@@ -41,6 +42,7 @@ class ReplayResult:
     scenario: object
     end_reason: str
     core_scenario: object = None      # what the core was built from (a boost: BoostScenario)
+    start_t_s: float = 0.0            # where the re-flight started (an archive record, or 0)
 
 
 def _apply_overrides(doc: dict, overrides) -> dict:
@@ -98,18 +100,35 @@ def _equal(a, b, tol: float) -> bool:
 
 
 class Refly:
-    """Drive a Simulation through a session's records."""
+    """Drive a Simulation through a session's records: from frame 0 (the header's start), or
+    with `start` (an index into session.records of an archive record) from that snapshot."""
 
-    def __init__(self, session: Session, overrides=()):
+    def __init__(self, session: Session, overrides=(), start: int | None = None):
         self.session = session
         self.scenario, self.sim = scenario_and_core(session, overrides)
         self.snapshots: dict = {}
+        self.first_record = 0          # session.records[first_record:] are still to re-fly
+        if start is not None:
+            self._start_at_archive(start)
+            return
         start = session.header.get("start_snapshot")
         if start is not None:          # a rewound session starts from its parent's state
-            self.sim.restore(snapshot_from_record(start), new_epoch=False)
+            self.sim.restore(start, new_epoch=False)
         prefix = session.header.get("start_replay")
-        if prefix is not None:         # ... or re-flies its parent's commands up to the resume
+        if prefix is not None:         # ... or (a version-1 boost) re-flies its parent's commands
             self._replay_prefix(prefix)
+
+    def _start_at_archive(self, i: int) -> None:
+        """Continue from archive record i. It is in the recording's last epoch (the only
+        one a rewind or `--from` starts in), so no later record restores an instructor's
+        snapshot taken before it."""
+        self.sim.restore(self.session.records[i]["state"], new_epoch=False)
+        self.snapshots.clear()
+        self.first_record = i + 1
+
+    @property
+    def records(self) -> list:
+        return self.session.records[self.first_record:]
 
     def _replay_prefix(self, prefix: dict) -> None:
         for rec in prefix.get("records", ()):
@@ -140,7 +159,7 @@ class Refly:
         sim = self.sim
         kind = rec.get("type")
         if kind == "command":
-            if str(rec.get("id", "")).startswith("scenario-") and rec.get("origin") == "scenario":
+            if archive.is_scenario_command(rec.get("id", ""), rec.get("origin")):
                 return                                  # the core applies its own schedule
             if not self.advance_to(rec.get("epoch", 0), rec["frame"]):
                 raise SessionError(f"{self.session.path}: command at epoch {rec.get('epoch')} "
@@ -168,18 +187,66 @@ class Refly:
         return _plain(self.sim.outputs())
 
 
-def verify(session: Session, tolerance: float = 0.0, overrides=(), progress=None) -> ReplayResult:
+def _last_epoch(session: Session, default: int) -> int:
+    """The recording's last epoch, also from a session read without its states: a reset or
+    restore names the epoch it starts."""
+    epochs = [default]
+    for x in session.records:
+        if x.get("type") in ("command", "control", "state", "snapshot", "event", "trailer"):
+            epochs.append(x.get("epoch", 0))
+            new = x.get("data", {}).get("new_epoch") if x.get("type") == "control" else None
+            if isinstance(new, int):
+                epochs.append(new)
+    return max(epochs)
+
+
+def _archive_mismatch(r: Refly, rec: dict, tolerance: float) -> Mismatch | None:
+    """An archive record against the re-flown core at the same frame boundary."""
+    sim = r.sim
+    ep, fr = rec.get("epoch", 0), rec.get("frame", 0)
+    if not r.advance_to(ep, fr):
+        return Mismatch(ep, fr, rec.get("t_s", float("nan")), [],
+                        f"the re-flown session is at epoch {sim.epoch} frame {sim.frame}; the "
+                        "recording has an archive snapshot at this frame")
+    ours = archive.comparable(archive.archive_state(sim))
+    theirs = archive.comparable(rec.get("state") or {})
+    diffs = [(f"snapshot.{k}", theirs.get(k, "(absent)"), ours.get(k, "(absent)"))
+             for k in sorted(set(ours) | set(theirs))
+             if not _equal(theirs.get(k), ours.get(k), tolerance)]
+    if diffs:
+        return Mismatch(ep, fr, rec.get("t_s", float("nan")), diffs,
+                        "the archive snapshot differs from the re-flown core")
+    return None
+
+
+def verify(session: Session, tolerance: float = 0.0, overrides=(), progress=None,
+           from_t_s: float | None = None) -> ReplayResult:
+    """Re-fly and compare every state frame (and every archive record) of the recording;
+    with `from_t_s`, start at the nearest archive record at or before that sim time of the
+    last epoch (a version-1 file has none: it re-flies from 0)."""
     r = Refly(session, overrides)
     sim = r.sim
+    if from_t_s is not None and not overrides:
+        i = archive.start_index(session.records, _last_epoch(session, sim.epoch),
+                                sim.frame_at_or_after(from_t_s))
+        if i is not None:
+            r._start_at_archive(i)
+    records = r.records
     compared = 0
-    states = [x for x in session.records if x.get("type") == "state"]
-    n_states = len(states)
-    end_frames = {(x.get("epoch", 0), x.get("frame")) for x in session.records
+    n_states = sum(1 for x in records if x.get("type") == "state")
+    end_frames = {(x.get("epoch", 0), x.get("frame")) for x in records
                   if x.get("type") == "event" and x.get("kind") == "end"}
-    for rec in session.records:
+    start_t_s = sim.t_s
+    for rec in records:
         t = rec.get("type")
         if t in ("command", "control"):
             r.apply(rec)
+            continue
+        if t == "snapshot" and not overrides:     # a perturbed model is not the recorded one
+            m = _archive_mismatch(r, rec, tolerance)
+            if m is not None:
+                return ReplayResult(compared, m, r.scenario, sim.end_reason, sim.scenario,
+                                    start_t_s)
             continue
         if t != "state":
             continue
@@ -189,7 +256,7 @@ def verify(session: Session, tolerance: float = 0.0, overrides=(), progress=None
             return ReplayResult(compared, Mismatch(ep, fr, rec.get("t_s", float("nan")), [],
                                 f"the re-flown session is at epoch {sim.epoch} frame {sim.frame} "
                                 f"({sim.end_reason or 'running'}); the recording has this frame"),
-                                r.scenario, sim.end_reason, sim.scenario)
+                                r.scenario, sim.end_reason, sim.scenario, start_t_s)
         ours = r.state_now()
         diffs = []
         for k, v in rec.items():
@@ -206,29 +273,29 @@ def verify(session: Session, tolerance: float = 0.0, overrides=(), progress=None
             progress(compared, n_states)
         if diffs:
             return ReplayResult(compared, Mismatch(ep, fr, rec.get("t_s", float("nan")), diffs),
-                                r.scenario, sim.end_reason, sim.scenario)
-    return ReplayResult(compared, None, r.scenario, sim.end_reason, sim.scenario)
+                                r.scenario, sim.end_reason, sim.scenario, start_t_s)
+    return ReplayResult(compared, None, r.scenario, sim.end_reason, sim.scenario, start_t_s)
 
 
-def refly_until(session: Session, t_s: float, applied: list | None = None):
+def refly_until(session: Session, t_s: float):
     """The core as it was at the first frame >= t_s of the recording's last epoch (rewind):
-    every command and control recorded before that point is applied, nothing after it.
-    `applied` (a list) receives those records, for a header that re-flies them."""
+    every command and control recorded before that frame is applied, nothing at or after it.
+    Starts at the nearest archive record before that frame (sim_server/session/archive.py),
+    else re-flies from the start. The session may be read without its states."""
     r = Refly(session)
     sim = r.sim
-    if applied is not None and session.header.get("start_replay"):
-        # a session that was itself resumed: its parent's commands come first
-        applied.extend(session.header["start_replay"].get("records", ()))
     target = sim.frame_at_or_after(t_s)
-    acts = [x for x in session.records if x.get("type") in ("command", "control")]
-    last_epoch = max([x.get("epoch", 0) for x in session.records
-                      if x.get("type") in ("command", "control", "state")] or [sim.epoch])
-    for rec in acts:
+    last_epoch = _last_epoch(session, sim.epoch)
+    # strictly before the target: a record at the target frame holds commands applied there
+    i = archive.start_index(session.records, last_epoch, target - 1)
+    if i is not None:
+        r._start_at_archive(i)
+    for rec in r.records:
+        if rec.get("type") not in ("command", "control"):
+            continue
         if rec.get("epoch", 0) == last_epoch and rec.get("frame", 0) >= target:
             break
         r.apply(rec)
-        if applied is not None:
-            applied.append(rec)
     if sim.epoch != last_epoch or sim.frame > target:
         raise SessionError(f"{session.path}: sim time {t_s:g} s is not in the recording's last "
                            f"epoch (now epoch {sim.epoch} frame {sim.frame})")

@@ -91,7 +91,11 @@ def publish(session, args) -> int:
     print(f"udoftt replay: publishing {session.path} as sim id {sim_id} on {', '.join(listen)} "
           f"at {st['speed']:g}x", flush=True)
     ev_i = 0
-    t_wall0, t_sim0 = time.monotonic(), times[0]
+    start_t = getattr(args, "from_t", None)
+    if start_t is not None:              # --from T: as a seek to T before the first frame
+        st["i"] = min(bisect.bisect_left(times, start_t), len(states) - 1)
+        ev_i = bisect.bisect_left([e.get("t_s", 0.0) for e in events], start_t)
+    t_wall0, t_sim0 = time.monotonic(), times[st["i"]]
     while not stop.is_set():
         while controls:
             c, q = controls.popleft()

@@ -17,6 +17,7 @@ from sim_server.dynamics import initial, production, report12, rigid_body
 from sim_server.dynamics.rk4 import rk4_step
 from sim_server.guidance import gamma_hold_bank
 from sim_server.outputs import derived_outputs
+from sim_server.plain import plain
 from sim_server.scenario.model import GenericVehicle, Scenario
 from sim_server.stepgrid import StepGrid
 
@@ -31,60 +32,9 @@ class Event:
     def to_record(self) -> dict:
         return {"kind": self.kind, "frame": self.frame, "t_s": self.t_s, "data": self.data}
 
-
-@dataclass
-class Snapshot:
-    """Everything needed to continue bit-identically (the core's whole mutable state)."""
-    y: list
-    step_index: int
-    frame: int
-    epoch: int
-    cmd: CommandState
-    pending: list
-    detector: tuple
-    ended: bool
-    end_reason: str
-    events: list
-    last_command: dict | None
-
-
-def _pending_to_list(pc: PendingCommand) -> list:
-    return [pc.kind, pc.op, pc.value_rad, pc.rate_rad_s, pc.mode, pc.id, pc.origin]
-
-
-def snapshot_to_record(s: Snapshot) -> dict:
-    """A msgpack-safe copy of a snapshot (for a rewound session's header); floats exact."""
-    prev, prev2, fmin, fmax, evp = s.detector
-    return {
-        "y": list(s.y), "step_index": s.step_index, "frame": s.frame, "epoch": s.epoch,
-        "cmd": {"alpha_rad": s.cmd.alpha_rad, "beta_rad": s.cmd.beta_rad, "bank_rad": s.cmd.bank_rad,
-                "guidance_mode": s.cmd.guidance_mode,
-                "ramps": {k: [r.target_rad, r.rate_rad_s] for k, r in s.cmd.ramps.items()}},
-        "pending": [[f, q, _pending_to_list(c)] for f, q, c in s.pending],
-        "detector": {"prev": None if prev is None else [prev[0], list(prev[1]), list(prev[2]), prev[3]],
-                     "prev2_alt": prev2, "found_min": fmin, "found_max": fmax,
-                     "event_pending": [[n, i, _pending_to_list(c)] for n, i, c in evp]},
-        "ended": s.ended, "end_reason": s.end_reason,
-        "events": [e.to_record() for e in s.events], "last_command": s.last_command,
-    }
-
-
-def snapshot_from_record(d: dict) -> Snapshot:
-    from sim_server.commands import Ramp
-
-    cmd = CommandState(d["cmd"]["alpha_rad"], d["cmd"]["beta_rad"], d["cmd"]["bank_rad"],
-                       d["cmd"]["guidance_mode"],
-                       {k: Ramp(v[0], v[1]) for k, v in d["cmd"]["ramps"].items()})
-    det = d["detector"]
-    prev = det["prev"]
-    prev = None if prev is None else (prev[0], list(prev[1]), tuple(prev[2]), prev[3])
-    return Snapshot(list(d["y"]), d["step_index"], d["frame"], d["epoch"], cmd,
-                    [(f, q, PendingCommand(*c)) for f, q, c in d["pending"]],
-                    (prev, det["prev2_alt"], det["found_min"], det["found_max"],
-                     [(n, i, PendingCommand(*c)) for n, i, c in det["event_pending"]]),
-                    d["ended"], d["end_reason"],
-                    [Event(e["kind"], e["frame"], e["t_s"], e["data"]) for e in d["events"]],
-                    d["last_command"])
+    @classmethod
+    def from_record(cls, e: dict) -> "Event":
+        return cls(e["kind"], e["frame"], e["t_s"], e["data"])
 
 
 def steps_per_frame(scenario: Scenario) -> int:
@@ -345,27 +295,51 @@ class Simulation(CommandQueue):
         return out
 
     # ----- snapshots -----------------------------------------------------------------------
-    def snapshot(self) -> Snapshot:
-        return Snapshot(list(self.y), self.step_index, self.frame, self.epoch, self.cmd.copy(),
-                        list(self.pending),
-                        (self._prev, self._prev2_alt, self._found_min, self._found_max,
-                         list(self.event_pending)),
-                        self.ended, self.end_reason, list(self.events),
-                        dict(self.last_command) if self.last_command else None)
+    def snapshot(self) -> dict:
+        """The core's whole mutable state as a flat record of dicts, lists, floats, ints and
+        strings (msgpack carries it bit for bit): an instructor's snapshot, a session's
+        archive record (sim_server.session.archive) and a resumed session's start."""
+        prev = self._prev
+        return {
+            "core": "glider", "y": list(self.y), "step_index": self.step_index,
+            "frame": self.frame, "epoch": self.epoch, "seq": self._seq,
+            "cmd": self.cmd.to_record(),
+            "pending": [[f, q, c.to_list()] for f, q, c in self.pending],
+            "event_pending": [[n, i, c.to_list()] for n, i, c in self.event_pending],
+            "detector": {"prev": None if prev is None else [prev[0], list(prev[1]),
+                                                             list(prev[2]), prev[3]],
+                         "prev2_alt": self._prev2_alt, "found_min": self._found_min,
+                         "found_max": self._found_max},
+            "ended": self.ended, "end_reason": self.end_reason,
+            "events": [plain(e.to_record()) for e in self.events],
+            "last_command": dict(self.last_command) if self.last_command else None,
+            "end_last_above": plain(self.end_last_above),
+            "end_crossing": plain(self.end_crossing),
+        }
 
-    def restore(self, s: Snapshot, new_epoch: bool = True) -> None:
-        self.y = list(s.y)
-        self.step_index = s.step_index
-        self.frame = s.frame
-        self.epoch = self.epoch + 1 if new_epoch else s.epoch
-        self.cmd = s.cmd.copy()
-        self.pending = list(s.pending)
-        prev, prev2, fmin, fmax, evp = s.detector
-        self._prev, self._prev2_alt, self._found_min, self._found_max = prev, prev2, fmin, fmax
-        self.event_pending = list(evp)
-        self.ended, self.end_reason = s.ended, s.end_reason
-        self.events = list(s.events)
-        self.last_command = dict(s.last_command) if s.last_command else None
+    def restore(self, d: dict, new_epoch: bool = True) -> None:
+        """Continue from a `snapshot()` record (or a version-1 session's start_snapshot,
+        which kept event_pending inside the detector and had no seq or end records)."""
+        self.y = list(d["y"])
+        self.step_index = d["step_index"]
+        self.frame = d["frame"]
+        self.epoch = self.epoch + 1 if new_epoch else d["epoch"]
+        # sequence numbers only order commands due at one frame: never move them backwards
+        self._seq = max(self._seq, d.get("seq", 0))
+        self.cmd = CommandState.from_record(d["cmd"])
+        self.pending = [(f, q, PendingCommand(*c)) for f, q, c in d["pending"]]
+        det = d["detector"]
+        prev = det["prev"]
+        self._prev = None if prev is None else (prev[0], list(prev[1]), tuple(prev[2]), prev[3])
+        self._prev2_alt, self._found_min, self._found_max = (det["prev2_alt"], det["found_min"],
+                                                             det["found_max"])
+        evp = d["event_pending"] if "event_pending" in d else det["event_pending"]
+        self.event_pending = [(n, i, PendingCommand(*c)) for n, i, c in evp]
+        self.ended, self.end_reason = d["ended"], d["end_reason"]
+        self.events = [Event.from_record(e) for e in d["events"]]
+        self.last_command = dict(d["last_command"]) if d["last_command"] else None
+        self.end_last_above = plain(d.get("end_last_above"))
+        self.end_crossing = plain(d.get("end_crossing"))
 
 
 def _interpolate_crossing(above: dict, below: dict, alt_ft: float) -> dict:

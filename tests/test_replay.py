@@ -72,12 +72,12 @@ def _with_version(src, dst, version):
 
 def test_other_format_versions_are_refused_clearly(tmp_path):
     src = os.path.join(REPO, "tests", "sessions", "with_rejections.msgpack")
-    for v in (0, 2):
+    for v in (0, 3):
         dst = tmp_path / f"v{v}.msgpack"
         _with_version(src, dst, v)
         p = udoftt("replay", str(dst), "--verify")
         assert p.returncode == 2
-        assert f"session format version {v}" in p.stderr and "this build reads version 1" in p.stderr
+        assert f"session format version {v}" in p.stderr and "this build reads versions 1, 2" in p.stderr
         assert "Traceback" not in p.stderr
     junk = tmp_path / "junk.msgpack"
     junk.write_bytes(b"not a session")

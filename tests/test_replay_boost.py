@@ -84,7 +84,8 @@ def test_rewound_boost_reproduces_the_original_and_replays_alone(tmp_path):
     child.proc.wait(60)
     path = str(child.session_files()[0])
     s_child = read_session(path)
-    assert s_child.header["parent"] == GOLDEN and "start_replay" in s_child.header
+    # the boost's state is a flat record: the child starts from it (no re-flight of the parent)
+    assert s_child.header["parent"] == GOLDEN and s_child.header["start_snapshot"]["core"] == "boost"
     skip = {"type", "run_state", "wall_time_s", "speed", "every", "last_command"}
     a = {r["frame"]: {k: v for k, v in r.items() if k not in skip}
          for r in read_session(GOLDEN).of_type("state")}

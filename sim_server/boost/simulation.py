@@ -17,7 +17,6 @@ applied at frame boundaries and held over the steps that follow. `udoftt serve b
 """
 from __future__ import annotations
 
-import copy
 import math
 
 from sim_server import schema
@@ -27,7 +26,8 @@ from sim_server.boost.dynamics import ellipsoid_radius
 from sim_server.boost.flight import MODES, BoostFlight
 from sim_server.boost.local_frame import attitude_outputs, osculating_outputs
 from sim_server.outputs import NMI_FT
-from sim_server.commands import AppliedCommand, CommandState
+from sim_server.commands import AppliedCommand, CommandState, PendingCommand
+from sim_server.plain import plain
 from sim_server.simulation import Event
 
 
@@ -180,11 +180,54 @@ class BoostSimulation(CommandQueue):
 
     # ----- snapshots
     def snapshot(self):
-        return copy.deepcopy((self.flight, self.frame, self.epoch, self.cmd, self.pending,
-                              self.events, self.ended, self.end_reason, self.last_command,
-                              self._n_flight_events))
+        """The whole mutable state as a flat record (dicts, lists, floats, ints, strings; no
+        objects): what msgpack carries into a session's archive bit for bit. The flight's
+        constants (pad state, gains, the guidance target) come from the scenario."""
+        fl, gd, res = self.flight, self.flight.gd, self.flight.res
+        return {
+            "core": "boost", "frame": self.frame, "epoch": self.epoch, "seq": self._seq,
+            "cmd": self.cmd.to_record(),
+            "pending": [[f, q, c.to_list()] for f, q, c in self.pending],
+            "event_pending": [],
+            "events": [plain(e.to_record()) for e in self.events],
+            "ended": self.ended, "end_reason": self.end_reason,
+            "last_command": dict(self.last_command) if self.last_command else None,
+            "n_flight_events": self._n_flight_events,
+            "flight": {"y": list(fl.y), "k": fl.k, "stage": fl.stage, "ended": fl.ended,
+                       "mode": fl.mode, "manual_cmd": list(fl.manual_cmd), "cmd": list(fl.cmd),
+                       "no_control_noted": fl._no_control_noted},
+            "guidance": {"phase": gd.phase, "t_tilt": gd.t_tilt,
+                         "vgo": None if gd.vgo is None else list(gd.vgo), "vgo_mag": gd.vgo_mag},
+            "result": {"status": res.status, "reason": res.reason, "t_cutoff": res.t_cutoff,
+                       "elements": list(res.elements), "vgo_cutoff": res.vgo_cutoff,
+                       "state": list(res.state), "events": plain(res.events),
+                       "max_q": list(res.max_q), "acquisition": plain(res.acquisition),
+                       "cutoff_record": plain(res.cutoff_record)},
+        }
 
-    def restore(self, snap, new_epoch=True):
-        (self.flight, self.frame, epoch, self.cmd, self.pending, self.events, self.ended,
-         self.end_reason, self.last_command, self._n_flight_events) = copy.deepcopy(snap)
-        self.epoch = self.epoch + 1 if new_epoch else epoch
+    def restore(self, d, new_epoch=True):
+        """Continue from a `snapshot()` record: a fresh flight with the recorded state."""
+        fl = self._new_flight()
+        f, g, r = d["flight"], d["guidance"], d["result"]
+        fl.y, fl.k, fl.stage, fl.ended, fl.mode = list(f["y"]), f["k"], f["stage"], f["ended"], f["mode"]
+        fl.manual_cmd, fl.cmd = tuple(f["manual_cmd"]), tuple(f["cmd"])
+        fl._no_control_noted = f["no_control_noted"]
+        gd = fl.gd
+        gd.phase, gd.t_tilt, gd.vgo_mag = g["phase"], g["t_tilt"], g["vgo_mag"]
+        gd.vgo = None if g["vgo"] is None else tuple(g["vgo"])
+        res = fl.res
+        res.status, res.reason, res.t_cutoff = r["status"], r["reason"], r["t_cutoff"]
+        res.elements, res.vgo_cutoff, res.state = tuple(r["elements"]), r["vgo_cutoff"], list(r["state"])
+        res.events = [tuple(e) for e in r["events"]]
+        res.max_q = tuple(r["max_q"])
+        res.acquisition, res.cutoff_record = plain(r["acquisition"]), plain(r["cutoff_record"])
+        self.flight = fl
+        self.frame = d["frame"]
+        self.epoch = self.epoch + 1 if new_epoch else d["epoch"]
+        self._seq = max(self._seq, d.get("seq", 0))
+        self.cmd = CommandState.from_record(d["cmd"])
+        self.pending = [(fr, q, PendingCommand(*c)) for fr, q, c in d["pending"]]
+        self.events = [Event.from_record(e) for e in d["events"]]
+        self.ended, self.end_reason = d["ended"], d["end_reason"]
+        self.last_command = dict(d["last_command"]) if d["last_command"] else None
+        self._n_flight_events = d["n_flight_events"]

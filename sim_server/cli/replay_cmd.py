@@ -15,6 +15,9 @@ def add_parser(sub) -> None:
                    help="relative tolerance per field (cross-platform use); default exact")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="perturb a scenario value before re-flying (e.g. model.g0=\"32.2 ft/s^2\")")
+    p.add_argument("--from", dest="from_t", type=float, metavar="T",
+                   help="start at sim time T (of the last epoch): --verify re-flies from the "
+                   "nearest archive snapshot at or before T, --publish starts there")
     p.add_argument("--publish", action="store_true", help="re-publish the recording on Zenoh")
     p.add_argument("--speed", default="1", metavar="X", help="with --publish: speed factor")
     p.add_argument("--to-rrd", metavar="FILE", help="write the panel's views to an .rrd file")
@@ -32,6 +35,8 @@ def run(args) -> int:
 
     if not (args.verify or args.publish or args.to_rrd):
         raise UserError("replay: say what to do: --verify, --publish or --to-rrd FILE")
+    if args.from_t is not None and not (math.isfinite(args.from_t) and args.from_t >= 0.0):
+        raise UserError(f"--from: expected sim seconds >= 0, got {args.from_t}")
     if not (math.isfinite(args.tolerance) and 0.0 <= args.tolerance < 1.0):
         raise UserError(f"--tolerance: expected 0 <= X < 1, got {args.tolerance}")
     try:
@@ -49,7 +54,7 @@ def run(args) -> int:
         tty = sys.stderr.isatty()
         prog = (lambda n, tot: print(f"\rcompared {n}/{tot} frames", end="", file=sys.stderr)) if tty else None
         try:
-            res = verify(session, args.tolerance, args.set, progress=prog)
+            res = verify(session, args.tolerance, args.set, progress=prog, from_t_s=args.from_t)
         except ScenarioError as e:
             raise UserError(f"{args.file}: recorded scenario: {e}") from None
         except SessionError as e:
@@ -61,7 +66,8 @@ def run(args) -> int:
                 print(line)
             return 1
         mode = "exactly" if args.tolerance == 0.0 else f"within {args.tolerance:g}"
-        print(f"{args.file}: {res.frames_compared} state frames re-flown {mode} "
+        start = f" from t = {res.start_t_s:g} s" if res.start_t_s > 0.0 else ""
+        print(f"{args.file}: {res.frames_compared} state frames re-flown{start} {mode} "
               f"(scenario {res.scenario.name}, {len(session.of_type('command'))} commands)")
     if args.to_rrd:
         from sim_server.cli.main import main as udoftt_main

@@ -23,6 +23,9 @@ def add_parser(sub) -> None:
     p.add_argument("--sessions-dir", default="sessions", metavar="DIR")
     p.add_argument("--state-rate", type=float, default=10.0, metavar="HZ",
                    help="recorded state frames per sim second (default 10)")
+    p.add_argument("--snapshot-every", type=float, default=10.0, metavar="S",
+                   help="sim seconds between the session's archive snapshots, which rewind, "
+                   "--resume and replay --from start at (default 10; 0: none)")
     p.add_argument("--no-record", action="store_true", help="do not write a session file")
     p.add_argument("--exit-at-end", action="store_true", help="exit when the scenario ends")
     p.add_argument("--paused", action="store_true", help="start paused")
@@ -71,6 +74,8 @@ def serve(args) -> int:
     from sim_server.server.loop import Server
 
     speed = _speed(args.speed)
+    if not (math.isfinite(args.snapshot_every) and args.snapshot_every >= 0.0):
+        raise UserError(f"--snapshot-every: expected sim seconds >= 0, got {args.snapshot_every}")
     if args.resume:
         return _serve_resumed(args, speed)
     from sim_server.cli.boost_run import is_boost
@@ -97,7 +102,7 @@ def serve(args) -> int:
                              connect=args.connect, sessions_dir=args.sessions_dir,
                              state_rate_hz=args.state_rate, exit_at_end=args.exit_at_end,
                              record=not args.no_record, start_paused=args.paused,
-                             stats_dump=args.stats_dump),
+                             stats_dump=args.stats_dump, snapshot_every_s=args.snapshot_every),
         lambda srv: f"udoftt serve: {sc.name} as sim id {srv.sim_id} on {', '.join(listen)}, "
                     f"{srv.rate_hz:g} Hz, speed {srv._speed_value()}; "
                     f"session {srv.session_path or '(not recorded)'}")
@@ -137,28 +142,23 @@ def _serve_resumed(args, speed) -> int:
     from sim_server.server.loop import Server
     from sim_server.session.format import SessionError
     from sim_server.session.reader import read_session
-    from sim_server.simulation import snapshot_to_record
 
     if args.at is None or not (math.isfinite(args.at) and args.at >= 0.0):
         raise UserError("--resume needs --at T (sim seconds, >= 0)")
     try:
-        parent = read_session(args.resume)
+        parent = read_session(args.resume, states=False)     # a rewind needs no states
         if args.scenario not in (parent.header.get("scenario_name"), "-"):
             raise UserError(f"--resume {args.resume}: the recording flew "
                             f"{parent.header.get('scenario_name')!r}, not {args.scenario!r} "
                             "(give its name or -)")
         scenario = scenario_of(parent)
-        applied: list = []
-        sim = refly_until(parent, args.at, applied)
+        sim = refly_until(parent, args.at)
     except (SessionError, ScenarioError) as e:
         raise UserError(str(e)) from None
+    # every core's snapshot is a flat record: the new session starts from it
+    start = {"start_snapshot": sim.snapshot()}
     if is_boost_session(parent):
-        # the boost core's state is objects, not a flat record: the new session re-flies the
-        # parent's commands up to this frame instead (same result, bit for bit)
-        start = {"vehicle": schema.VEHICLE_BOOST,
-                 "start_replay": {"records": applied, "epoch": sim.epoch, "frame": sim.frame}}
-    else:
-        start = {"start_snapshot": snapshot_to_record(sim.snapshot())}
+        start["vehicle"] = schema.VEHICLE_BOOST
     listen = args.listen or [schema.DEFAULT_ENDPOINT]
     sim_id = args.id or parent.header.get("sim_id") or scenario.name
     return _open_and_serve(
@@ -168,7 +168,7 @@ def _serve_resumed(args, speed) -> int:
                              exit_at_end=args.exit_at_end, record=not args.no_record,
                              start_paused=args.paused, parent=args.resume, sim=sim,
                              header_extra={**start, "resume_at_s": args.at},
-                             stats_dump=args.stats_dump),
+                             stats_dump=args.stats_dump, snapshot_every_s=args.snapshot_every),
         lambda srv: f"udoftt serve: resumed {args.resume} at t = {sim.t_s:g} s (frame "
                     f"{sim.frame}, epoch {sim.epoch}) as sim id {srv.sim_id} on "
                     f"{', '.join(listen)}; session {srv.session_path or '(not recorded)'}")
@@ -194,7 +194,7 @@ def _serve_boost(args, speed) -> int:
                              connect=args.connect, sessions_dir=args.sessions_dir,
                              state_rate_hz=args.state_rate, exit_at_end=args.exit_at_end,
                              record=not args.no_record, start_paused=args.paused, sim=sim,
-                             stats_dump=args.stats_dump,
+                             stats_dump=args.stats_dump, snapshot_every_s=args.snapshot_every,
                              header_extra={"vehicle": schema.VEHICLE_BOOST}),
         lambda srv: f"udoftt serve: {face.name} ({face.title}) as sim id {srv.sim_id} on "
                     f"{', '.join(listen)}, {srv.rate_hz:g} Hz, speed {srv._speed_value()}; "

@@ -22,6 +22,7 @@ from sim_server.bus import open_session
 from sim_server.commands import PendingCommand
 from sim_server.server.pacing import Pacer
 from sim_server.server.validate import Rejected, parse_command, parse_control
+from sim_server.session import archive
 from sim_server.session.writer import SessionWriter, _plain
 from sim_server.simulation import Simulation
 from sim_server.version import __version__
@@ -61,7 +62,8 @@ class Server:
                  sessions_dir: str = "sessions", state_rate_hz: float = 10.0,
                  exit_at_end: bool = False, record: bool = True, parent: str | None = None,
                  start_paused: bool = False, log=print, stats_dump: str | None = None,
-                 sim: Simulation | None = None, header_extra: dict | None = None):
+                 sim: Simulation | None = None, header_extra: dict | None = None,
+                 snapshot_every_s: float | None = archive.DEFAULT_EVERY_S):
         self.scenario = scenario
         self.doc = doc
         self.sim = sim if sim is not None else Simulation(scenario)
@@ -103,7 +105,8 @@ class Server:
             self.writer = SessionWriter.create(self.session_path, scenario, self.sim, "serve",
                                                doc=doc, sim_id=self.sim_id,
                                                state_rate_hz=state_rate_hz, parent=parent,
-                                               extra=header_extra)
+                                               extra=header_extra,
+                                               snapshot_every_s=snapshot_every_s)
             if parent is not None:
                 # a resumed core's history is in the parent's file, not this one
                 self.writer.sync_after_reset(self.sim)

@@ -1,6 +1,7 @@
 """Read a session file: every complete record, a torn last record detected and ignored."""
 from __future__ import annotations
 
+import mmap
 import os
 from dataclasses import dataclass, field
 
@@ -21,7 +22,20 @@ class Session:
         return [r for r in self.records if r.get("type") == kind]
 
 
-def read_session(path: str) -> Session:
+# every record a writer packs starts with its "type" key: a state record's first bytes after
+# the map header are these, so a reader that needs no states skips them undecoded
+_STATE_PREFIX = msgpack.packb("type") + msgpack.packb("state")
+
+
+def _is_state(buf, p: int) -> bool:
+    b = buf[p]
+    q = p + 1 if 0x80 <= b <= 0x8F else p + 3 if b == 0xDE else p + 5 if b == 0xDF else -1
+    return q > 0 and buf[q:q + len(_STATE_PREFIX)] == _STATE_PREFIX
+
+
+def read_session(path: str, states: bool = True) -> Session:
+    """Every complete record. `states=False`: without the state records (skipped undecoded,
+    the costly bulk of a long session): enough to re-fly or rewind it."""
     try:
         size = os.path.getsize(path)
         fh = open(path, "rb")
@@ -30,12 +44,21 @@ def read_session(path: str) -> Session:
     recs, good_end = [], 0
     with fh:
         u = msgpack.Unpacker(fh, raw=False, max_buffer_size=64 << 20, strict_map_key=False)
+        buf = None if states or size == 0 else mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
         try:
-            for r in u:
-                recs.append(r)
+            while True:
+                if buf is not None and good_end < size and recs and _is_state(buf, good_end):
+                    u.skip()
+                else:
+                    recs.append(u.unpack())
                 good_end = u.tell()
+        except msgpack.OutOfData:
+            pass
         except (ValueError, msgpack.UnpackException):
             pass                                    # garbage after a good prefix: keep the prefix
+        finally:
+            if buf is not None:
+                buf.close()
     if not recs:
         raise SessionError(f"{path}: not a udoftt session file (no complete record)")
     head = recs[0]

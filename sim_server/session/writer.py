@@ -8,23 +8,17 @@ from dataclasses import asdict
 
 import msgpack
 
+from sim_server.plain import plain as _plain
+from sim_server.session import archive
 from sim_server.session.format import FORMAT_VERSION
 from sim_server.version import __version__
-
-
-def _plain(obj):
-    """msgpack-safe copy: tuples -> lists, dataclasses -> dicts."""
-    if isinstance(obj, dict):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
-    return obj
 
 
 class SessionWriter:
     """Append-only writer; flushed to disk at least once per `flush_every_s` of wall time."""
 
-    def __init__(self, path: str, fh, state_every_frames: int, flush_every_s: float = 1.0):
+    def __init__(self, path: str, fh, state_every_frames: int, flush_every_s: float = 1.0,
+                 snapshot_every_frames: int = 0):
         self.path = path
         self._fh = fh
         self._pk = msgpack.Packer(use_bin_type=True)
@@ -34,18 +28,23 @@ class SessionWriter:
         self._n_commands = 0
         self._n_events = 0
         self._last_state_key = None
+        self.snapshot_every_frames = snapshot_every_frames
+        self._last_snapshot_key = None
         self.records = 0
 
     @classmethod
     def create(cls, path, scenario, sim, driver: str, doc: dict | None = None,
                sim_id: str | None = None, state_rate_hz: float = 10.0, parent: str | None = None,
-               extra: dict | None = None) -> "SessionWriter":
+               extra: dict | None = None,
+               snapshot_every_s: float | None = archive.DEFAULT_EVERY_S) -> "SessionWriter":
+        """`snapshot_every_s`: sim seconds between archive records (None or 0: none)."""
         d = os.path.dirname(os.path.abspath(path))
         os.makedirs(d, exist_ok=True)
         fh = open(path, "wb")
         frame_dt = sim.frame_time(1)
         every = max(1, round(1.0 / (state_rate_hz * frame_dt))) if state_rate_hz > 0 else 1
-        w = cls(str(path), fh, every)
+        w = cls(str(path), fh, every,
+                snapshot_every_frames=archive.every_frames(snapshot_every_s, frame_dt))
         w.write({
             "type": "header", "format_version": FORMAT_VERSION, "software_version": __version__,
             "driver": driver, "sim_id": sim_id or scenario.name, "scenario_name": scenario.name,
@@ -54,6 +53,7 @@ class SessionWriter:
             "model_options": _plain(asdict(scenario.model)),
             "dt_s": scenario.integration.dt_s, "frame_rate_hz": scenario.integration.frame_rate_hz,
             "steps_per_frame": sim.steps_per_frame, "state_every_frames": every,
+            "snapshot_every_frames": w.snapshot_every_frames,
             "start_wall_time_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(),
             "parent": parent, **(extra or {}),
         })
@@ -83,6 +83,16 @@ class SessionWriter:
         rec["run_state"] = "ended" if sim.ended else rec.get("run_state", "running")
         self.write(rec)
 
+    def write_snapshot(self, sim) -> None:
+        """An archive record of this frame boundary (once per frame and epoch), after the
+        frame's commands and events: sim_server/session/archive.py."""
+        key = (sim.epoch, sim.frame)
+        if key == self._last_snapshot_key:
+            return
+        self._last_snapshot_key = key
+        self.write({"type": "snapshot", "epoch": sim.epoch, "frame": sim.frame, "t_s": sim.t_s,
+                    "state": archive.archive_state(sim)})
+
     def write_control(self, action: str, frame: int, epoch: int, data: dict | None = None) -> None:
         self.write({"type": "control", "action": action, "frame": frame, "epoch": epoch,
                     "data": _plain(data or {})})
@@ -103,6 +113,9 @@ class SessionWriter:
             self._n_events += 1
         if sim.frame % self.state_every_frames == 0 or sim.ended:
             self.write_state(sim, extra, out)
+        n = self.snapshot_every_frames
+        if n and sim.frame % n == 0 and sim.frame > 0 and not sim.ended:
+            self.write_snapshot(sim)
         if time.monotonic() - self._last_flush >= self.flush_every_s:
             self.flush()
 

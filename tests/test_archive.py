@@ -1,0 +1,207 @@
+"""Flat snapshots and the simulation archive (sim_server/session/archive.py): every core's
+state is a flat record msgpack carries bit for bit; a session carries one every N sim seconds,
+and rewind, `serve --resume --at T` and `replay --from T` start at the nearest one."""
+import math
+import os
+import time
+
+import msgpack
+import pytest
+
+from server_harness import REPO, ServerProcess
+from test_cli_run import udoftt
+
+from sim_server import fast_time
+from sim_server.boost import scenario as bs
+from sim_server.boost.simulation import BoostSimulation
+from sim_server.commands import PendingCommand
+from sim_server.plain import plain
+from sim_server.replay import refly_until, verify
+from sim_server.scenario.loader import load_scenario, resolved_document
+from sim_server.session.reader import read_session
+from sim_server.session.writer import SessionWriter
+from sim_server.simulation import Simulation
+
+DEG = math.pi / 180.0
+SKIP = {"type", "run_state", "wall_time_s", "speed", "every", "last_command"}
+
+
+def _glider(name, *sets):
+    return Simulation(load_scenario(name, list(sets)))
+
+
+CORES = {
+    # (build, frames before the snapshot, frames after)
+    "glider production": (lambda: _glider("case3"), 18_600, 400),
+    "glider report_12state": (lambda: _glider("s5"), 1_900, 300),
+    "nesc rigid body": (lambda: _glider("nesc06"), 300, 300),
+    "boost": (lambda: BoostSimulation(bs.load("boost01"), frame_rate_hz=100.0), 6_100, 900),
+}
+
+
+def _only_plain(x, where="snapshot"):
+    if isinstance(x, dict):
+        for k, v in x.items():
+            assert isinstance(k, str), f"{where}: key {k!r}"
+            _only_plain(v, f"{where}.{k}")
+    elif isinstance(x, list):
+        for i, v in enumerate(x):
+            _only_plain(v, f"{where}[{i}]")
+    else:
+        assert x is None or isinstance(x, (bool, int, float, str)), f"{where}: {type(x).__name__}"
+
+
+@pytest.mark.parametrize("name", list(CORES))
+def test_snapshot_is_a_flat_record_that_continues_bit_for_bit_in_a_fresh_core(name):
+    build, before, after = CORES[name]
+    a = build()
+    a.schedule_command(a.frame + 5, PendingCommand("bank", "ramp", 10 * DEG, 2 * DEG,
+                                                   id="c1", origin="pilot"))
+    for _ in range(before):
+        a.step_frame()
+    snap = a.snapshot()
+    _only_plain(snap)
+    packed = msgpack.packb(snap, use_bin_type=True)
+    wire = msgpack.unpackb(packed, raw=False)
+    assert msgpack.packb(wire, use_bin_type=True) == packed     # (NaN != NaN: compare bytes)
+    b = build()
+    b.restore(wire, new_epoch=False)
+    assert (b.frame, b.epoch, b.t_s) == (a.frame, a.epoch, a.t_s)
+    for _ in range(after):
+        a.step_frame()
+        b.step_frame()
+        assert msgpack.packb(plain(a.outputs())) == msgpack.packb(plain(b.outputs())), a.frame
+    assert msgpack.packb(a.snapshot()) == msgpack.packb(b.snapshot())
+
+
+def _record_case2(path, every_s=10.0):
+    """Case II in fast time to its end (about 3,060 s) with a wings-level bank command at
+    185 s and a 0.5 deg alpha step at 2,000 s, both scheduled ahead as a script does (so the
+    archive records must leave them out), recorded."""
+    sc = load_scenario("case2", [])
+    sim = Simulation(sc)
+    w = SessionWriter.create(str(path), sc, sim, "run", doc=resolved_document("case2", []),
+                             snapshot_every_s=every_s)
+    sim.schedule_command(sim.frame_at_or_after(185.0),
+                         PendingCommand("bank", "set", 0.0, id="s-1", origin="script"))
+    sim.schedule_command(sim.frame_at_or_after(2000.0),
+                         PendingCommand("alpha", "step", 0.5 * DEG, id="s-2", origin="script"))
+    fast_time.fly(sim, recorder=w)
+    return sim
+
+
+@pytest.fixture(scope="module")
+def case2_session(tmp_path_factory):
+    path = tmp_path_factory.mktemp("archive") / "case2.msgpack"
+    sim = _record_case2(path)
+    assert sim.t_s > 3000.0
+    return str(path)
+
+
+@pytest.mark.slow
+def test_rewind_to_2900_s_starts_at_the_archive_in_under_a_second(case2_session):
+    s = read_session(case2_session)
+    assert s.header["format_version"] == 2 and s.header["snapshot_every_frames"] == 1000
+    snaps = s.of_type("snapshot")
+    frames = [r["frame"] for r in snaps]
+    assert frames == list(range(1000, frames[-1] + 1, 1000)) and frames[-1] >= 300_000
+    t0 = time.perf_counter()
+    sim = refly_until(read_session(case2_session, states=False), 2900.0)   # as serve --resume
+    wall = time.perf_counter() - t0
+    assert sim.frame == 290_000
+    # started from the archive record at 2,890 s: 1,000 frames flown, not 290,000
+    assert sim.applied == [] and sim.step_index == 290_000
+    print(f"rewind to 2,900 s: {wall:.3f} s wall (reading the file included)")
+    assert wall < 1.0
+    # the resumed flight equals the original, bit for bit, to the end
+    recorded = {r["frame"]: {k: v for k, v in r.items() if k not in SKIP}
+                for r in s.of_type("state") if r["frame"] >= 290_000}
+    compared = 0
+    while True:
+        if sim.frame in recorded:
+            ours = {k: v for k, v in plain(sim.outputs()).items() if k not in SKIP}
+            assert ours == recorded[sim.frame], f"frame {sim.frame}"
+            compared += 1
+        if sim.ended:
+            break
+        sim.step_frame()
+    assert compared == len(recorded) > 1500
+
+
+@pytest.mark.slow
+def test_every_archive_record_equals_the_re_flown_core_and_replay_from_uses_it(case2_session):
+    res = verify(read_session(case2_session))
+    assert res.mismatch is None and res.frames_compared > 30_000
+    p = udoftt("replay", case2_session, "--verify", "--from", "2900")
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "re-flown from t = 2900 s exactly" in p.stdout
+    # a damaged archive record is found (and named) by a full verify
+    recs = list(msgpack.Unpacker(open(case2_session, "rb"), raw=False))
+    snap = [r for r in recs if r.get("type") == "snapshot"][150]
+    snap["state"]["y"][3] = math.nextafter(snap["state"]["y"][3], math.inf)
+    bad = case2_session + ".bad.msgpack"
+    with open(bad, "wb") as f:
+        for r in recs:
+            f.write(msgpack.packb(r, use_bin_type=True))
+    p = udoftt("replay", bad, "--verify")
+    assert p.returncode == 1
+    assert "archive snapshot differs" in p.stdout and "snapshot.y" in p.stdout
+    os.remove(bad)
+
+
+def test_a_version_1_session_replays_from_and_resumes_without_an_archive():
+    path = os.path.join(REPO, "tests", "sessions", "case3_scripted.msgpack")
+    s = read_session(path)
+    assert s.header["format_version"] == 1 and not s.of_type("snapshot")
+    p = udoftt("replay", path, "--verify", "--from", "300")
+    assert p.returncode == 0 and "421 state frames re-flown exactly" in p.stdout, p.stdout
+    sim = refly_until(s, 200.0)
+    assert sim.frame == 20_000 and sim.cmd.bank_rad == pytest.approx(45 * DEG)
+
+
+@pytest.mark.slow
+def test_live_archive_with_instructor_snapshot_restore_and_reset_replays_and_rewinds(tmp_path):
+    # archive every sim second; a command scheduled ahead (in the live core's pending, not in
+    # the archive: the file records it where it was applied), an instructor's snapshot and
+    # restore (a new epoch): replay --from and a rewind start at an archive record of epoch 1
+    srv = ServerProcess("case2", tmp_path, "--paused", "--exit-at-end", "--state-rate", "10",
+                        "--snapshot-every", "1", "--set", 'stop.time="60 s"', sim_id="arch")
+    assert srv.command(id="ahead", origin="pilot", kind="bank", op="set", value_deg=30.0,
+                       at_sim_time_s=25.0)["frame"] == 2500
+    srv.control("step", n=1050)
+    sid = srv.control("snapshot")["snapshot_id"]
+    srv.control("step", n=1200)
+    assert srv.command(id="now", origin="instructor", kind="alpha", op="set",
+                       value_deg=17.0)["frame"] == 2250
+    srv.control("step", n=500)
+    assert srv.control("restore", snapshot_id=sid)["epoch"] == 1
+    srv.control("step", n=2000)                # the bank at 25 s again, in epoch 1
+    srv.control("speed", value="max")
+    srv.control("resume")
+    srv.proc.wait(60)
+    path = str(srv.session_files()[0])
+    srv.stop()
+    s = read_session(path)
+    assert {r["epoch"] for r in s.of_type("snapshot")} == {0, 1}
+    p = udoftt("replay", path, "--verify")
+    assert p.returncode == 0, p.stdout + p.stderr
+    p = udoftt("replay", path, "--verify", "--from", "40")
+    assert p.returncode == 0 and "from t = 40 s exactly" in p.stdout, p.stdout + p.stderr
+    # a rewind into epoch 1 at 45 s equals the original there
+    sim = refly_until(s, 45.0)
+    rec = [r for r in s.of_type("state") if r["epoch"] == 1 and r["frame"] == 4500][0]
+    ours = {k: v for k, v in plain(sim.outputs()).items() if k not in SKIP}
+    assert ours == {k: v for k, v in rec.items() if k not in SKIP}
+
+
+def test_reading_without_states_skips_only_the_states_even_in_a_torn_file(tmp_path):
+    src = os.path.join(REPO, "tests", "sessions", "paused_resumed.msgpack")
+    data = open(src, "rb").read()
+    for cut in (len(data), len(data) - 7):          # whole, and torn inside the trailer
+        path = tmp_path / f"cut{cut}.msgpack"
+        path.write_bytes(data[:cut])
+        full, lean = read_session(str(path)), read_session(str(path), states=False)
+        assert lean.records == [r for r in full.records if r["type"] != "state"]
+        assert lean.records and lean.header == full.header
+        assert (lean.trailer, lean.torn_bytes) == (full.trailer, full.torn_bytes)
+    assert read_session(str(tmp_path / f"cut{len(data) - 7}.msgpack")).torn_bytes > 0
