@@ -139,17 +139,26 @@ class Prediction:
                              self.lon_end_rad) * radius_ft / NMI_FT
 
 
+def wind_bank_cos_sin(cos_gamma, sin_gamma, cos_alpha, sin_alpha, cos_phi, sin_phi):
+    """(cos mu, sin mu) of the wind-axis bank mu that gives Euler bank phi at angle of attack
+    alpha (beta = 0) and air-relative flight-path angle gamma (derivation in the module
+    docstring). The one home of that inversion: the batch derivative calls it with the sines
+    and cosines it has; element-wise arithmetic only, so it takes floats or arrays (and
+    compiles under numba)."""
+    a = cos_gamma * cos_phi
+    b = cos_alpha * cos_gamma * sin_phi
+    rr = np.maximum(np.sqrt(a * a + b * b), 1e-12)
+    s_e = np.minimum(np.maximum(-sin_alpha * sin_gamma * sin_phi / rr, -1.0), 1.0)
+    c_e = np.sqrt(1.0 - s_e * s_e)
+    cd, sd = a / rr, b / rr
+    return cd * c_e - sd * s_e, sd * c_e + cd * s_e
+
+
 def mu_from_euler_bank(phi, alpha, gamma):
-    """Wind-axis bank mu that gives Euler bank phi at angle of attack alpha (beta = 0) and
-    air-relative flight-path angle gamma (derivation in the module docstring)."""
-    cg, sg = np.cos(gamma), np.sin(gamma)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    cp, sp = np.cos(phi), np.sin(phi)
-    a = cg * cp
-    b = ca * cg * sp
-    rr = np.sqrt(a * a + b * b)
-    delta = np.arctan2(b, a)
-    return delta + np.arcsin(np.clip(-sa * sg * sp / np.maximum(rr, 1e-12), -1.0, 1.0))
+    """Wind-axis bank mu, rad, for Euler bank phi (see wind_bank_cos_sin)."""
+    cm, sm = wind_bank_cos_sin(np.cos(gamma), np.sin(gamma), np.cos(alpha), np.sin(alpha),
+                               np.cos(phi), np.sin(phi))
+    return np.arctan2(sm, cm)
 
 
 def _wrap_pi(a):
@@ -189,15 +198,8 @@ class _Derivative:
         cg = np.sqrt(nx * nx + ny * ny + nz * nz)             # = cos(gamma)
         nx, ny, nz = nx / cg, ny / cg, nz / cg
         ex, ey, ez = ty * nz - tz * ny, tz * nx - tx * nz, tx * ny - ty * nx   # x_w x n0
-        # wind-axis bank mu for the held Euler bank (mu_from_euler_bank, without the angles)
-        a_ = cg * cp
-        b_ = ca * cg * sp
-        rr_ = np.sqrt(a_ * a_ + b_ * b_)
-        s_e = -sa * sg * sp / rr_
-        c_e = np.sqrt(1.0 - s_e * s_e)
-        cd_, sd_ = a_ / rr_, b_ / rr_
-        cm = cd_ * c_e - sd_ * s_e
-        sm = sd_ * c_e + cd_ * s_e
+        # wind-axis bank mu for the held Euler bank
+        cm, sm = wind_bank_cos_sin(cg, sg, ca, sa, cp, sp)
         # wind axes at mu: y_w = cos(mu) e - sin(mu) n0, z_w = -(cos(mu) n0 + sin(mu) e)
         h = r - m.radius_ft
         rho, a_snd = m.rho_sound(h)

@@ -47,7 +47,9 @@ def test_mass_flow_is_vacuum_thrust_over_g0_isp():
     t, mdot = thrust(STAGE1, 10.0, 1000.0)
     assert t == pytest.approx(290000.0 - 11500.0)
     assert mdot == pytest.approx(290000.0 / (G0 * 280.0))
-    assert thrust(STAGE1, STAGE1.burn_time_s, 0.0) == (0.0, 0.0)
+    # the burn interval is closed: the RK stage at the cut-off still burns, after it nothing
+    assert thrust(STAGE1, STAGE1.burn_time_s, 0.0)[0] == 290000.0
+    assert thrust(STAGE1, STAGE1.burn_time_s + 1e-6, 0.0) == (0.0, 0.0)
     assert thrust_vac(STAGE1, -0.01) == 0.0
 
 
@@ -169,3 +171,22 @@ def test_normal_force_acts_at_the_centre_of_pressure():
     # moment about eta: F_Nzeta (X_CP - X_CG) < 0 (CP ahead) pushes the nose further up
     assert d[7] == pytest.approx(f_nzeta * (out["x_cp_ft"] - out["x_cg_ft"]), rel=1e-9)
     assert d[7] < 0.0
+
+
+def test_burn_out_weights_integrate_the_whole_burn():
+    # The flown mass at each stage's burn-out equals the exact integral of its thrust curve:
+    # stage 1 burns out inside a step (56.598 s, the step is split there), stage 2 on a step
+    # boundary (131.6 s; the closed burn interval lets that step's last RK stage burn). Before
+    # the fix stage 2 ended 0.47 lb heavy (its last RK stage saw no flow) and stage 1's step
+    # integrated straight through the cut-off.
+    from sim_server.boost.flight import BoostFlight
+    fl = BoostFlight(30.7e6, 0.3, 55.0)
+    seen = {}
+    while fl.k < 13160:                       # to 131.6 s, before stage 3's ignition
+        fl.step()
+        if fl.k in (5660, 13160):             # 56.60 s and 131.60 s, before any staging
+            seen[fl.k] = fl.y[18] * G0
+    assert seen[5660] == pytest.approx(100000.0 - _burned_lb(STAGE1, STAGE1.burn_time_s),
+                                       abs=1e-6)
+    assert seen[13160] == pytest.approx(36000.0 - _burned_lb(STAGE2, STAGE2.burn_time_s),
+                                        abs=1e-6)

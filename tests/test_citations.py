@@ -11,6 +11,8 @@ import re
 import subprocess
 from pathlib import Path
 
+import pytest
+
 
 ROOT = Path(__file__).resolve().parents[1]
 MODEL_DOCS = ("docs/model/reentry.md", "docs/model/boost.md", "docs/model/checkcases.md",
@@ -155,3 +157,12 @@ def test_no_file_cites_a_document_the_repository_does_not_contain():
             continue                          # this file's probes are bad citations on purpose
         found += problems_in(p, p.read_text(encoding="utf-8"))
     assert not found, "\n".join(found[:60]) + (f"\n... {len(found)} in all" if found else "")
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in (ROOT / "tests" / "sessions")
+                                        .glob("*.msgpack")))
+def test_golden_sessions_carry_no_foreign_citation(name):
+    # a session's header holds the scenario text it was flown from, comments included
+    data = (ROOT / "tests" / "sessions" / name).read_bytes()
+    for foreign in (b"reentry-model.md", b"boost-model.md", b"[REC]", b"shared/spec"):
+        assert foreign not in data, (name, foreign)

@@ -17,6 +17,8 @@ from __future__ import annotations
 import math
 
 from sim_server.boost import orbital
+from sim_server.boost.aero import mach_coefficients
+from sim_server.boost.propulsion import burn, flow_per_lb
 from sim_server.boost.vehicle import G0, IN_FT, TABLE4_IXX, TABLE4_IYY, TABLE4_W, \
     TABLE4_XCG_IN, interp
 from sim_server.planet import zonal_gravity as zg
@@ -51,7 +53,7 @@ def make_derivative(vehicle, mu=orbital.MU, a_e=orbital.A_E, omega_e=orbital.OME
     # per stage: (t_ign, burn_time, tb, T_vac, A_e, 1/(g0 Isp), x_N, R, S, mach, C_A,
     #             mach_cn, C_Na, mach_cp, X_CP, C_N2, C_PB)
     stages = tuple((s.ignition_s, s.burn_time_s, s.thrust_tb_s, s.thrust_vac_lb,
-                    s.exit_area_ft2, 1.0 / (G0 * s.isp_s), s.x_nozzle_ft, s.roll_arm_ft,
+                    s.exit_area_ft2, flow_per_lb(s), s.x_nozzle_ft, s.roll_arm_ft,
                     s.ref_area_ft2, s.mach, s.c_a, s.mach_cn, s.c_n_alpha, s.mach_cp,
                     s.x_cp_ft, s.c_n2, s.c_pb) for s in vehicle.stages)
 
@@ -76,14 +78,9 @@ def make_derivative(vehicle, mu=orbital.MU, a_e=orbital.A_E, omega_e=orbital.OME
         mach = v_rw / a_snd
         qbar = 0.5 * rho * v_rw * v_rw
 
-        # propulsion
-        t_b = t - t_ign
-        if thrust_on and 0.0 <= t_b < t_burn:
-            t_vac = interp(tb_pts, tv_pts, t_b)
-            thr = t_vac - p_a * a_exit
-            if thr < 0.0:
-                thr = 0.0
-            mdot = -t_vac * k_flow
+        # propulsion (the driver sets thrust_on = 0 once the stage has burnt out)
+        if thrust_on:
+            thr, t_vac, mdot = burn(t - t_ign, t_burn, tb_pts, tv_pts, a_exit, k_flow, p_a)
         else:
             t_vac = thr = mdot = 0.0
 
@@ -98,9 +95,7 @@ def make_derivative(vehicle, mu=orbital.MU, a_e=orbital.A_E, omega_e=orbital.OME
         u_eta = wx * ex + wy * ey + wz * ez
         u_zeta = wx * zx + wy * zy + wz * zz
         v_perp = sqrt(u_eta * u_eta + u_zeta * u_zeta)
-        c_a = interp(mach_ca, c_a_t, mach)
-        c_na = interp(mach_cn, cna_t, mach)
-        x_cp = interp(mach_cp, xcp_t, mach)
+        c_a, c_na, x_cp = mach_coefficients(mach, mach_ca, c_a_t, mach_cn, cna_t, mach_cp, xcp_t)
         qs = qbar * s_ref
         alpha_t = atan2(v_perp, u_xi)
         if v_perp > 1e-12 * (v_rw + 1.0):

@@ -5,6 +5,11 @@ the mass is set to the ignition weight and omega is kept, H = I_new omega), guid
 changes, the cut-off test (|V_go| < 10 ft/s at the step end; no interpolation of the cut-off
 time within the step), fuel-out, output, then the AGC deflections held over one RK4 step
 (sim_server/dynamics/rk4.py) and a Gram-Schmidt re-orthonormalisation of the direction cosines.
+A stage's burn-out inside a step (stage 1 at 56.598 s) splits that step at the burn-out: RK4
+to it with thrust, then on to the step's end without, so the jump in thrust and mass flow is
+never integrated across (docs/model/boost.md 14.2). A burn-out on a step boundary (stage 2 at
+131.6 s) needs no split: the burn interval is closed, so the last step's final RK stage still
+sees the thrust, and the next step starts with the thrust off.
 """
 from __future__ import annotations
 
@@ -13,6 +18,7 @@ from dataclasses import dataclass, field
 
 from sim_server.boost import autopilot, guidance, orbital
 from sim_server.boost.dynamics import make_derivative
+from sim_server.boost.propulsion import BURN_EDGE_S
 from sim_server.boost.vehicle import G0, MARTINSEN_VEHICLE, mass_properties
 from sim_server.dynamics.rk4 import rk4_step
 
@@ -183,7 +189,7 @@ class BoostFlight:
         n_st = len(stages)
         k, t = self.k, self.t
         stage = self.stage
-        thrust_on = 0 if self.mode == "abort" else 1
+        dt = self.dt
         # 1. staging (clock)
         if stage + 1 < n_st and t >= stages[stage + 1].ignition_s - 1e-9:
             w_old = y[18] * G0
@@ -199,6 +205,9 @@ class BoostFlight:
                                              f"{w_old - st.ignition_weight_lb:.0f} lb"))
             self.stage = stage
         st = stages[stage]
+        # the stage burns over [ignition, t_cut]; a step never straddles t_cut (split below)
+        t_cut = st.ignition_s + st.burn_time_s
+        thrust_on = 0 if self.mode == "abort" or t >= t_cut - BURN_EDGE_S else 1
         aux = self.aux
         self.f(t, y, (stage, 0.0, 0.0, 0.0, thrust_on), aux)
         if aux["qbar_psf"] > res.max_q[0]:
@@ -262,7 +271,13 @@ class BoostFlight:
             res.prints[self.print_k[k]] = _record(t, y, aux, gd, stage, cmd)
         if self.history_every and k % self.history_every == 0:
             self.history.append(_record(t, y, aux, gd, stage, cmd))
-        y = rk4_step(self.f, t, y, self.dt, cmd)
+        if thrust_on and t_cut < t + dt - BURN_EDGE_S:
+            # burn-out inside the step: RK4 up to the cut-off with thrust, then on without it,
+            # so neither part integrates across the jump in thrust and mass flow
+            y = rk4_step(self.f, t, y, t_cut - t, cmd)
+            y = rk4_step(self.f, t_cut, y, t + dt - t_cut, (stage, d_th, d_ps, d_ph, 0))
+        else:
+            y = rk4_step(self.f, t, y, dt, cmd)
         _orthonormalize(y)
         self.y = y
         self.k = k + 1

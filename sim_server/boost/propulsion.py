@@ -1,24 +1,50 @@
 """Staged propulsion (docs/model/boost.md 5, G5): T = T_vac(t_b) - p_a A_e, mdot = T_vac/(g0 Isp).
 
-T_vac is piecewise linear in the burn time t_b = t - t_ignition, zero once t_b reaches the
-stage's burn time (burn-out by burn time, section 14.2). The delivered thrust is clamped at 0.
+T_vac is piecewise linear in the burn time t_b = t - t_ignition over the closed burn interval
+[0, t_burn] and zero outside it (burn-out by burn time, docs/model/boost.md 14.2). Closed,
+because the driver never lets a step straddle a cut-off (sim_server/boost/flight.py splits the
+step there), so the RK stages of the step that ends at the cut-off all see the burn and those
+after it see none. The delivered thrust is clamped at 0.
+
+`burn` is the one home of the thrust law: the 6-DOF derivative calls it at every RK stage.
+Plain scalar arithmetic on tuples, so it compiles unchanged under numba.
 """
 from __future__ import annotations
 
 from sim_server.boost.vehicle import G0, interp
 
+BURN_EDGE_S = 1e-9
+"""Slack s at both ends of the burn interval: t_b is a difference of sim times, which carry
+rounding of order 1e-14 s; a step never starts within this of a cut-off without being the
+step after it (the driver turns the thrust off there)."""
+
+
+def burn(t_b, t_burn, tb_pts, tv_pts, exit_area_ft2, flow_per_lb, p_a_psf):
+    """(delivered thrust lb, vacuum thrust lb, mass flow slug/s <= 0) at burn time t_b.
+
+    flow_per_lb = 1/(g0 Isp); p_a_psf the ambient pressure."""
+    if t_b < -BURN_EDGE_S or t_b > t_burn + BURN_EDGE_S:
+        return 0.0, 0.0, 0.0
+    t_vac = interp(tb_pts, tv_pts, t_b)
+    thr = t_vac - p_a_psf * exit_area_ft2
+    if thr < 0.0:
+        thr = 0.0
+    return thr, t_vac, -t_vac * flow_per_lb
+
+
+def flow_per_lb(stage):
+    """1/(g0 Isp) of a stage, slug/s per lb of vacuum thrust."""
+    return 1.0 / (G0 * stage.isp_s)
+
 
 def thrust_vac(stage, t_b):
-    """Vacuum thrust lb at burn time t_b (0 before ignition and after burn-out)."""
-    if t_b < 0.0 or t_b >= stage.burn_time_s:
-        return 0.0
-    return interp(stage.thrust_tb_s, stage.thrust_vac_lb, t_b)
+    """Vacuum thrust lb of `stage` at burn time t_b (0 before ignition and after burn-out)."""
+    return burn(t_b, stage.burn_time_s, stage.thrust_tb_s, stage.thrust_vac_lb,
+                stage.exit_area_ft2, flow_per_lb(stage), 0.0)[1]
 
 
 def thrust(stage, t_b, p_a_psf):
-    """(delivered thrust lb, mass flow slug/s) at burn time t_b and ambient pressure psf."""
-    tv = thrust_vac(stage, t_b)
-    if tv <= 0.0:
-        return 0.0, 0.0
-    t = tv - p_a_psf * stage.exit_area_ft2
-    return (t if t > 0.0 else 0.0), tv / (G0 * stage.isp_s)
+    """(delivered thrust lb, mass flow slug/s > 0) of `stage` at t_b and ambient pressure psf."""
+    thr, _t_vac, mdot = burn(t_b, stage.burn_time_s, stage.thrust_tb_s, stage.thrust_vac_lb,
+                             stage.exit_area_ft2, flow_per_lb(stage), p_a_psf)
+    return thr, -mdot
