@@ -114,7 +114,8 @@ def bench_panel(seconds: float, warmup: float = 8.0):
             if p is not None and p.poll() is None:
                 p.terminate()
                 p.wait(15)
-    m = re.search(r"panel: (\d+) states, (\d+) displays, (\d+) predictions", out or "")
+    m = re.search(r"panel: (\d+) states(?: \(\d+ to the series\))?, (\d+) displays, (\d+) predictions",
+                  out or "")
     total = warmup + seconds + 2.0
     return {"panel_cpu_pct": 100.0 * (c1 - c0) / wall,
             "predictor_cpu_pct": 100.0 * (k1 - k0) / wall,

@@ -23,7 +23,7 @@ import time
 
 from instruments import blueprint as bp
 from instruments import boost_views as bv
-from instruments import groundtrack
+from instruments import groundtrack, live_rate
 from instruments.panel import tick_index
 from sim_server.boost import orbital
 
@@ -51,7 +51,12 @@ class BoostPanel:
         self.log = log
         self.target_perigee_alt_ft = scenario.a_ft * (1.0 - scenario.e) - orbital.A_E
         self.epoch = None
-        self.counts = {"states": 0, "displays": 0, "predictions": 0, "events": 0, "markers": 0}
+        self.counts = {"states": 0, "series": 0, "displays": 0, "predictions": 0, "events": 0,
+                       "markers": 0}
+        self.rate = live_rate.LiveRate()
+        self.live_times: list[float] = []
+        self.live_rows: list[dict] = []
+        self.deadband = live_rate.Deadband()
         self._reset_run_state()
 
     def _reset_run_state(self) -> None:
@@ -202,10 +207,11 @@ class BoostPanel:
         row["target_perigee_alt_ft"] = self.target_perigee_alt_ft
         return row
 
-    def _flush_series(self, times, rows) -> None:
-        if rows:
-            cols = {k: [r.get(k, float("nan")) for r in rows] for k in bv.SERIES_FIELDS}
-            bv.log_series(times, cols)
+    def _flush_series(self, times, rows, deadband=None, final: bool = False) -> int:
+        if not rows:
+            return 0
+        cols = {k: [r.get(k, float("nan")) for r in rows] for k in bv.SERIES_FIELDS}
+        return bv.log_series(times, cols, deadband, final)
 
     def _check_epoch(self, s: dict) -> None:
         import rerun as rr
@@ -253,34 +259,50 @@ class BoostPanel:
         if self.redisplay and last is not None:      # the readout names the achieved orbit
             self._display(last)
 
-    def ingest_live(self, states, events) -> None:
-        """One render tick: every frame to the series, the newest to the displays, the
-        prediction refreshed every predict_every_s wall seconds and once at the end."""
+    def ingest_live(self, states, events, now: float | None = None) -> None:
+        """One render tick: frames thinned to the series (instruments.live_rate), sent once a
+        second; the newest frame to the displays at most DISPLAY_HZ a second; the prediction
+        refreshed every predict_every_s wall seconds and once at the end."""
+        now = time.monotonic() if now is None else now
         for s in states:
             self._check_epoch(s)
         if states:
             self.last_state = states[-1]
         self.on_events(events)
-        if not states:
-            if self.redisplay and self.last_state is not None:
-                self._display(self.last_state)
+        if states:
+            for s in self.rate.series_frames(states):
+                self.live_times.append(float(s["t_s"]))
+                self.live_rows.append(self._row(s))
+            self.counts["states"] += len(states)
+        newest = self.last_state
+        if newest is None:
             return
-        self._flush_series([float(s["t_s"]) for s in states], [self._row(s) for s in states])
-        self.counts["states"] += len(states)
-        newest = states[-1]
-        now = time.monotonic()
         ended = newest.get("run_state") == "ended"
-        if self.predict != "off" and (now - self.last_predict_wall >= self.predict_every_s
-                                      or (ended and not self.ended_refreshed)):
+        if self.live_rows and (ended or self.rate.flush_due(now)):
+            self._flush_live_series(final=ended)
+        if states and self.predict != "off" and (now - self.last_predict_wall >= self.predict_every_s
+                                                 or (ended and not self.ended_refreshed)):
             self.last_predict_wall = now
             self.ended_refreshed = ended
             self._predict(newest)
-        if self.prev_display is None or newest.get("frame") != self.prev_display.get("frame") \
-                or self.redisplay:
+        fresh = self.prev_display is None or newest.get("frame") != self.prev_display.get("frame")
+        if (fresh or self.redisplay) and (ended or self.rate.display_due(now)):
             self._display(newest)
 
+    def _flush_live_series(self, final: bool = False) -> None:
+        self.counts["series"] += self._flush_series(self.live_times, self.live_rows,
+                                                    self.deadband, final)
+        self.live_times, self.live_rows = [], []
+
     def close(self) -> None:
-        pass
+        """Log what the live rate held back (the last series rows, the newest frame)."""
+        if self.live_rows:
+            self._flush_live_series(final=True)
+        s = self.last_state
+        if self.rate.last_series_tick is not None and s is not None and (
+                self.prev_display is None or s.get("frame") != self.prev_display.get("frame")
+                or self.redisplay):
+            self._display(s)
 
 
 def from_source(source, records=None, **kw) -> BoostPanel:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import rerun as rr
 
-from instruments import attitude, geo, views
+from instruments import attitude, geo, live_rate, views
 from instruments import blueprint as bp
 from sim_server.boost import orbital
 
@@ -166,12 +166,12 @@ SERIES_ITEMS = list(bp.BOOST_SERIES.items()) + [(e, ("", i)) for e, i in bp.BOOS
 SERIES_FIELDS = sorted({k for _e, (_t, items) in SERIES_ITEMS for _n, k, _c in items})
 
 
-def log_series(times_s, columns: dict) -> None:
+SERIES_ENTITIES = [(e, [k for _n, k, _c in items]) for e, (_t, items) in SERIES_ITEMS]
+
+
+def log_series(times_s, columns: dict, deadband=None, final: bool = False) -> int:
     """One send_columns per entity for a batch of states: columns maps field -> array."""
-    idx = [rr.TimeColumn(bp.TIMELINE, duration=np.asarray(times_s, float))]
-    for ent, (_title, items) in SERIES_ITEMS:
-        data = np.column_stack([np.asarray(columns[k], float) for _n, k, _c in items])
-        rr.send_columns(ent, indexes=idx, columns=rr.Scalars.columns(scalars=data))
+    return live_rate.send_series(SERIES_ENTITIES, times_s, columns, deadband, final)
 
 
 # ----- per display tick ----------------------------------------------------------------------

@@ -76,8 +76,10 @@ class Sinks:
 
     def __init__(self, *, save: str | None = None, spawn: bool = False, viewer: str | None = None,
                  web: bool = False, web_bind: str = "127.0.0.1", grpc_port: int = GRPC_PORT,
-                 web_port: int = WEB_PORT, log=print):
+                 web_port: int = WEB_PORT, compact: bool = False, log=print):
         self.log = log
+        self.save = save
+        self.compact = compact
         self.web_proc = None
         self.web_url = None
         self.grpc_url = None
@@ -123,6 +125,13 @@ class Sinks:
         rr.set_sinks(*self.sinks, default_blueprint=blueprint)
 
     def close(self) -> None:
+        """End the web viewer; with `compact`, compact the saved .rrd (call after
+        rr.disconnect(), which writes its footer)."""
+        self._stop_web()
+        if self.compact and self.save and os.path.exists(self.save):
+            compact_rrd(self.save, self.log)
+
+    def _stop_web(self) -> None:
         p = self.web_proc
         if p is not None and p.poll() is None:
             try:
@@ -135,3 +144,25 @@ class Sinks:
                 os.killpg(p.pid, signal.SIGKILL)
                 p.wait()
         self.web_proc = None
+
+
+def compact_rrd(path: str, log=print) -> None:
+    """`rerun rrd optimize` in place: a live recording is written a chunk per entity and
+    batcher tick (thousands over a flight), which the viewer loads slowly and `rerun rrd stats`
+    calls unoptimized; compaction merges them (about a second for 10 MB). On failure the
+    file is kept as it was."""
+    tmp = path + ".compacting"
+    try:
+        r = subprocess.run([rerun_cli(), "rrd", "optimize", path, "-o", tmp],
+                           stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.PIPE, text=True, timeout=300)
+    except (OSError, subprocess.TimeoutExpired, UserError) as e:
+        log(f"panel: {path} kept uncompacted: {e}")
+        return
+    if r.returncode == 0 and os.path.exists(tmp) and os.path.getsize(tmp) > 0:
+        os.replace(tmp, path)
+    else:
+        last = (r.stderr or "").strip().splitlines()[-1:] or ["no output"]
+        log(f"panel: {path} kept uncompacted: rerun rrd optimize: {last[0]}")
+        if os.path.exists(tmp):
+            os.remove(tmp)

@@ -24,7 +24,7 @@ import numpy as np
 import rerun as rr
 
 from instruments import blueprint as bp
-from instruments import corridor, geo, prediction, views
+from instruments import corridor, geo, live_rate, prediction, views
 from instruments.models import FlightModel
 from instruments.predictor import NMI_FT
 
@@ -62,7 +62,11 @@ class Panel:
         self.footprint_t = None
         self.epoch = None
         self.worker = prediction.Worker(scenario, cfg) if predict == "worker" else None
-        self.counts = {"states": 0, "displays": 0, "predictions": 0, "events": 0}
+        self.counts = {"states": 0, "series": 0, "displays": 0, "predictions": 0, "events": 0}
+        self.rate = live_rate.LiveRate()
+        self.live_rows: list[dict] = []
+        self.deadband = live_rate.Deadband()
+        self.newest: dict | None = None
 
     def blueprint(self):
         return bp.blueprint()
@@ -125,11 +129,11 @@ class Panel:
         views.log_prediction(fp)
         self.counts["predictions"] += 1
 
-    def _flush_series(self, rows: list[dict]) -> None:
+    def _flush_series(self, rows: list[dict], deadband=None, final: bool = False) -> int:
         if not rows:
-            return
+            return 0
         cols = {k: [r.get(k, float("nan")) for r in rows] for k in SERIES_FIELDS}
-        views.log_series([r["t_s"] for r in rows], cols)
+        return views.log_series([r["t_s"] for r in rows], cols, deadband, final)
 
     def _check_epoch(self, s: dict) -> None:
         ep = s.get("epoch")
@@ -171,9 +175,11 @@ class Panel:
                 rows = []
         self._flush_series(rows)
 
-    def ingest_live(self, states, events) -> None:
-        """One render tick: every frame to the series, the newest to the displays, and the
-        predictor fed / read."""
+    def ingest_live(self, states, events, now: float | None = None) -> None:
+        """One render tick: frames thinned to the series (instruments.live_rate), sent once a
+        second; the newest frame to the displays at most DISPLAY_HZ a second; the predictor
+        fed / read."""
+        now = time.monotonic() if now is None else now
         self.on_events(events)
         if self.worker is not None:
             done = self.worker.poll()
@@ -182,27 +188,41 @@ class Panel:
                 if err:
                     self.log(f"panel: predictor failed: {err}")
                 self._use_prediction(float(st["t_s"]), fp)
-        if not states:
+        if states:
+            for s in states:
+                self._check_epoch(s)
+            for s in self.rate.series_frames(states):
+                row = dict(s)
+                row["range_to_go_nmi"] = self._range_to_go(s)
+                self.live_rows.append(row)
+            self.counts["states"] += len(states)
+            self.newest = states[-1]
+        newest = self.newest
+        if newest is None:
             return
-        for s in states:
-            self._check_epoch(s)
-        rows = []
-        for s in states:
-            row = dict(s)
-            row["range_to_go_nmi"] = self._range_to_go(s)
-            rows.append(row)
-        self._flush_series(rows)
-        self.counts["states"] += len(states)
-        newest = states[-1]
-        if self.prev_display is None or newest.get("frame") != self.prev_display.get("frame"):
+        ended = newest.get("run_state") == "ended"
+        if self.live_rows and (ended or self.rate.flush_due(now)):
+            self._flush_live_series(final=ended)
+        fresh = self.prev_display is None or newest.get("frame") != self.prev_display.get("frame")
+        if fresh and (ended or self.rate.display_due(now)):
             self._display(newest)
-        now = time.monotonic()
-        if (self.worker is not None and newest.get("run_state") != "ended"
+        if (self.worker is not None and states and not ended
                 and now - self.last_predict_wall >= self.predict_every_s):
             if self.worker.submit(newest, self.events_seen):
                 self.last_predict_wall = now
 
+    def _flush_live_series(self, final: bool = False) -> None:
+        self.counts["series"] += self._flush_series(self.live_rows, self.deadband, final)
+        self.live_rows = []
+
     def close(self) -> None:
+        """Log what the live rate held back (the last series rows, the newest frame)."""
+        if self.live_rows:
+            self._flush_live_series(final=True)
+        newest = self.newest
+        if newest is not None and (self.prev_display is None
+                                   or newest.get("frame") != self.prev_display.get("frame")):
+            self._display(newest)
         if self.worker is not None:
             self.worker.close()
 
@@ -254,7 +274,7 @@ def run_live(source, sinks, *, predict_every_s: float | None, tick_hz: float = 2
              predict: bool = True, exit_at_end: bool = False, duration_s: float | None = None,
              log=print):
     """predict_every_s None: the vehicle's default (glider 3 s, boost 1 s of wall time)."""
-    rr.init(bp.APP_ID, recording_id=f"live-{source.sim_id}-{int(time.time())}")
+    recording = live_rate.recording(bp.APP_ID, f"live-{source.sim_id}-{int(time.time())}")
     if is_boost(source):
         from instruments import boost_panel
         panel = boost_panel.BoostPanel(source.scenario, predict="worker" if predict else "off",
@@ -288,4 +308,5 @@ def run_live(source, sinks, *, predict_every_s: float | None, tick_hz: float = 2
                 nxt = time.monotonic()
     finally:
         panel.close()
+    panel.recording = recording          # the stream lives as long as the caller's panel
     return panel

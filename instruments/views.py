@@ -10,7 +10,7 @@ import math
 import numpy as np
 import rerun as rr
 
-from instruments import attitude, geo
+from instruments import attitude, geo, live_rate
 from instruments import blueprint as bp
 
 C_FLOWN = (220, 0, 140)         # visible on the light and the dark theme
@@ -141,12 +141,14 @@ def log_attitude_static(mesh) -> None:
 
 
 # ----- batched time series -------------------------------------------------------------------
-def log_series(times_s, columns: dict) -> None:
-    """One send_columns per entity for a batch of states: columns maps state field -> array."""
-    idx = [rr.TimeColumn(bp.TIMELINE, duration=np.asarray(times_s, float))]
-    for ent, (_title, items) in list(bp.SERIES.items()) + [(e, ("", i)) for e, i in bp.ANGLES.items()]:
-        data = np.column_stack([np.asarray(columns[k], float) for _n, k, _c in items])
-        rr.send_columns(ent, indexes=idx, columns=rr.Scalars.columns(scalars=data))
+SERIES_ENTITIES = [(e, [k for _n, k, _c in items]) for e, (_t, items) in bp.SERIES.items()] + \
+    [(e, [k for _n, k, _c in items]) for e, items in bp.ANGLES.items()]
+
+
+def log_series(times_s, columns: dict, deadband=None, final: bool = False) -> int:
+    """One send_columns per entity for a batch of states: columns maps state field -> array;
+    live, through a live_rate.Deadband."""
+    return live_rate.send_series(SERIES_ENTITIES, times_s, columns, deadband, final)
 
 
 # ----- per display tick ----------------------------------------------------------------------
@@ -233,7 +235,7 @@ def log_prediction(fp) -> None:
     maximum-cross-range points."""
     nom = fp.nominal
     if nom is not None:
-        _t, h, v, lat, lon = nom.track(0)
+        _t, h, v, lat, lon = (a[_every_nth(len(a))] for a in nom.track(0))
         rr.log(bp.HV_PREDICTED, rr.LineStrips2D([hv_xy(v, h)], colors=[C_PRED],
                                                 radii=rr.Radius.ui_points(1.5)))
         ll = np.column_stack([np.degrees(lat), np.degrees(lon)])
@@ -254,6 +256,17 @@ def log_prediction(fp) -> None:
     mx = ends[[fp.max_left, fp.max_right]]
     rr.log(bp.MAP_MAX_CROSS_RANGE, rr.GeoPoints(lat_lon=mx, colors=[(255, 0, 255)],
                                                 radii=rr.Radius.ui_points(6.0)))
+
+
+PREDICTED_POINTS = 150     # a drawn predicted path: enough for a smooth line at panel size
+
+
+def _every_nth(n: int, most: int = PREDICTED_POINTS):
+    """Indices of at most about `most` of n points, evenly spaced, first and last included
+    (the predictor's 5 s steps give ~600 points a path; each refresh would log them all)."""
+    step = max(1, math.ceil(n / most))
+    idx = np.arange(0, n, step)
+    return idx if n == 0 or idx[-1] == n - 1 else np.append(idx, n - 1)
 
 
 def _split_dateline(ll):

@@ -181,13 +181,36 @@ def test_live_panel_over_zenoh(tmp_path):
     v = subprocess.run([rerun_cli(), "rrd", "verify", str(rrd)], capture_output=True, text=True)
     assert v.returncode == 0 and "1 file verified" in v.stderr, v.stderr
     _reader, timed, static = rows_by_entity(rrd)
-    n = timed["series/altitude"]
-    assert n > 2_000, n                                     # ~1,000 frames/s of sim at 20x
-    assert all(timed[e] == n for e in SERIES_ENTITIES)
-    assert 50 <= timed[bp.ATT_VEHICLE] <= n                  # one per render tick with news
+    assert_live_recording_is_light(rrd, r.stdout, timed, SERIES_ENTITIES)
+    assert 30 <= timed[bp.ATT_VEHICLE] <= 14 * 5 + 1         # at most DISPLAY_HZ (5) a second
     assert timed[bp.MAP_FOOTPRINT] >= 2                       # the background predictor ran
     assert timed[bp.EVENTS] >= 2                              # first minimum, the 185 s bank step
     assert static[f"{bp.HV_CORRIDOR}/glide_clmax"] == 1
+
+
+def assert_live_recording_is_light(rrd, stdout, timed, series_entities):
+    """A live recording: compacted (no "unoptimized" from `rerun rrd stats`), the series
+    thinned (instruments.live_rate: 10 Hz of sim time, then the dead band) yet every entity
+    sampled at least every MAX_GAP_S."""
+    from instruments import live_rate
+    st = subprocess.run([rerun_cli(), "rrd", "stats", str(rrd)], capture_output=True, text=True)
+    assert st.returncode == 0 and "unoptimized" not in st.stdout + st.stderr, st.stdout[-800:]
+    m = re.search(r"(\d+) states \((\d+) to the series\)", stdout)
+    assert m, stdout
+    frames, sent = int(m.group(1)), int(m.group(2))
+    assert sent == sum(timed[e] for e in series_entities)
+    assert frames > 2_000 and sent < frames * len(series_entities) / 10, (frames, sent)
+    from rerun.chunk import RrdReader
+    times = collections.defaultdict(list)
+    for chunk in RrdReader(str(rrd)).stream():
+        e = chunk.entity_path.lstrip("/")
+        if e in series_entities and not chunk.is_static:
+            rb = chunk.to_record_batch()
+            times[e] += [x / 1e9 for x in rb.column(bp.TIMELINE).cast("int64").to_pylist()]
+    for e in series_entities:
+        t = np.sort(times[e])
+        assert len(t) >= 2 and np.all(np.diff(t) >= live_rate.SERIES_EVERY_S - 1e-6), e
+        assert np.diff(t).max() <= live_rate.MAX_GAP_S + live_rate.SERIES_EVERY_S + 1e-6, e
 
 
 OCR_TITLES = ["corridor", "footprint", "attitude", "indicator", "angles", "events", "readout",

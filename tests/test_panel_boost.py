@@ -31,6 +31,7 @@ from sim_server.boost import scenario as boost_scenario
 from sim_server.session.reader import read_session
 from tests.conftest import REPO, udoftt
 from tests import web_viewer
+from tests.test_panel import assert_live_recording_is_light
 from tests.server_harness import ServerProcess, free_port
 
 DISPLAY_EVERY, PREDICT_EVERY = 1.0, 10.0
@@ -203,10 +204,8 @@ def test_live_boost_panel_over_zenoh(tmp_path):
     v = subprocess.run([rerun_cli(), "rrd", "verify", str(rrd)], capture_output=True, text=True)
     assert v.returncode == 0 and "1 file verified" in v.stderr, v.stderr
     _reader, batches, timed, static = chunks_by_entity(rrd)
-    n = timed["series/altitude"]
-    assert n > 500, n
-    assert all(timed[e] == n for e in SERIES_ENTITIES)
-    assert 30 <= timed[bp.ATT_VEHICLE] <= n
+    assert_live_recording_is_light(rrd, r.stdout, timed, SERIES_ENTITIES)
+    assert 30 <= timed[bp.ATT_VEHICLE] <= 50 * 5 + 1          # at most DISPLAY_HZ (5) a second
     assert timed[bp.GT_PREDICTED] >= 3 and timed[bp.GT_ORBIT] == 1
     assert timed[bp.EVENTS] >= 5 and timed[bp.AV_MARKERS] >= 2
     assert static[bp.ATT_MESH] == 1 and static[f"{bp.AV_GUIDES}/perigee"] == 1

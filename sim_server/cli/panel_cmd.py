@@ -133,7 +133,7 @@ def panel(args) -> int:
         check_vehicle(src, f"udoftt/{src.sim_id}")
         sinks = Sinks(save=args.save, spawn=args.spawn, viewer=args.viewer, web=args.web,
                       web_bind=args.web_bind, grpc_port=args.grpc_port, web_port=args.web_port,
-                      log=say)
+                      compact=True, log=say)
         say(f"panel: watching udoftt/{src.sim_id} ({src.scenario.name})")
         if sinks.web_url:
             say(f"panel: web viewer at {sinks.web_url}")
@@ -141,8 +141,8 @@ def panel(args) -> int:
                                predict=not args.no_predict, exit_at_end=args.exit_at_end,
                                duration_s=args.duration, log=say)
         c = p.counts
-        say(f"panel: {c['states']} states, {c['displays']} displays, {c['predictions']} "
-            f"predictions, {c['events']} events")
+        say(f"panel: {c['states']} states ({c['series']} to the series), {c['displays']} "
+            f"displays, {c['predictions']} predictions, {c['events']} events")
     finally:
         import rerun as rr
         rr.disconnect()
