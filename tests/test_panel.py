@@ -209,7 +209,8 @@ def assert_live_recording_is_light(rrd, stdout, timed, series_entities):
             times[e] += [x / 1e9 for x in rb.column(bp.TIMELINE).cast("int64").to_pylist()]
     for e in series_entities:
         t = np.sort(times[e])
-        assert len(t) >= 2 and np.all(np.diff(t) >= live_rate.SERIES_EVERY_S - 1e-6), e
+        # the first frame the panel hears starts the 0.1 s grid wherever it falls
+        assert len(t) >= 3 and np.all(np.diff(t)[1:] >= live_rate.SERIES_EVERY_S - 1e-6), e
         assert np.diff(t).max() <= live_rate.MAX_GAP_S + live_rate.SERIES_EVERY_S + 1e-6, e
 
 
