@@ -1,25 +1,44 @@
 # udoftt: the simulator server, consoles and panel in one image.
-#   docker build -t udoftt .
-#   docker run --rm -p 7447:7447 -p 9876:9876 -p 9090:9090 udoftt          # the demo
-#   docker run --rm -p 7447:7447 udoftt udoftt serve case3 --listen tcp/0.0.0.0:7447
+# Build and run it as README.md's "Docker" section says (CI runs those lines: .ci/docker.py).
 # Inside a container the services must bind all interfaces to be reachable through the
 # published ports; outside one, udoftt binds loopback only by default.
-FROM python:3.11-slim
+#
+# The base is any image with Python >= 3.11 and its venv module: by default the public
+# python:3.11-slim; CI builds this same file on a Debian bookworm base made from Debian's own
+# packages (`--build-arg BASE=...`).
+ARG BASE=python:3.11-slim
+FROM ${BASE}
 
+# A venv in /opt/venv, first on PATH: Debian's own python3 is externally managed (PEP 668),
+# python:3.11-slim's is not; a venv installs the same way on both and leaves the system alone.
 ENV PYTHONDONTWRITEBYTECODE=1 \
     PIP_NO_CACHE_DIR=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1 \
+    PATH=/opt/venv/bin:$PATH \
     SDL_VIDEODRIVER=dummy \
     SDL_AUDIODRIVER=dummy
+RUN python3 -m venv /opt/venv && useradd --create-home udoftt
 
+# pip's settings for a build behind a proxy or with a private index come as optional build
+# secrets, never kept in a layer: `pip.conf` (a pip configuration file) and `pip-ca.crt` (a CA
+# bundle, which that file can name as /run/secrets/pip-ca.crt). Without them pip uses PyPI.
 WORKDIR /src
-COPY pyproject.toml README.md ./
+# The dependencies first, in a layer of their own: a change to the sources reinstalls only udoftt.
+COPY pyproject.toml ./
+RUN --mount=type=secret,id=pip.conf,target=/etc/pip.conf \
+    --mount=type=secret,id=pip-ca.crt \
+    python3 -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml', 'rb'))['project']['dependencies']))" > /tmp/deps.txt \
+    && pip install -r /tmp/deps.txt && rm /tmp/deps.txt
+
+COPY README.md ./
 COPY sim_server ./sim_server
 COPY operator_console ./operator_console
 COPY instruments ./instruments
 COPY scenarios ./scenarios
 # the same install step CI checks: a wheel of this tree, scenarios inside it
-RUN pip install . && useradd --create-home udoftt
+RUN --mount=type=secret,id=pip.conf,target=/etc/pip.conf \
+    --mount=type=secret,id=pip-ca.crt \
+    pip install . && rm -rf /src
 
 USER udoftt
 WORKDIR /home/udoftt
