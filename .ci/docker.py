@@ -47,6 +47,7 @@ BASE_ENV = {"LANG": "C.UTF-8",
 
 HOST_TOOLS = {"buildah": "buildah", "debootstrap": "debootstrap", "ip": "iproute2",
               "unshare": "util-linux"}
+LAYER_CACHE_DAYS = 14                          # unused cached layers older than this are pruned
 PROBE_TIMEOUT_S = 180                          # a demo starts a server, a console and a panel
 CA_SECRET = "pip-ca.crt"                       # the names the Dockerfile's RUN --mount use
 PIP_CONF_SECRET = "pip.conf"
@@ -265,6 +266,17 @@ def sh(argv, check=True, quiet=False, log: Path | None = None, timeout=1800):
     return r
 
 
+def prune_layer_cache() -> None:
+    """Remove untagged images (cached layers) made more than LAYER_CACHE_DAYS ago: a dependency
+    change leaves a ~1 GB layer behind and machines are kept for a while; a layer still in use
+    is simply rebuilt once (about a minute)."""
+    old = sh(["buildah", "images", "-q", "--all", "--filter", "dangling=true",
+              "--filter", f"until={24 * LAYER_CACHE_DAYS}h"]).stdout.split()
+    removed = [i for i in old if sh(["buildah", "rmi", i], check=False, quiet=True).returncode == 0]
+    if removed:
+        say(f"pruned {len(removed)} cached image(s) older than {LAYER_CACHE_DAYS} days")
+
+
 def image_size(ref: str) -> str:
     return sh(["buildah", "images", "--format", "{{.Size}}", ref]).stdout.strip()
 
@@ -407,6 +419,7 @@ def main() -> int:
         image = "localhost/" + build["tag"] if "/" not in build["tag"] else build["tag"]
         say(f"built {image} in {t_build:.0f} s ({cached} of {steps} steps from the layer cache), "
             f"image {image_size(image)}, base {image_size(base)}")
+        prune_layer_cache()
 
         t0 = time.monotonic()
         failed = check_image(image, runs, containers)
