@@ -162,29 +162,28 @@ def pip_settings() -> dict:
         env = os.environ.get("PIP_" + name.upper().replace("-", "_"))
         if env:
             conf[name] = env
+    def web(key):                      # file:// indexes are host paths the build cannot see
+        return [u for u in conf.get(key, "").split() if u.startswith(("http://", "https://"))]
     ca = conf.get("cert") or "/etc/ssl/certs/ca-certificates.crt"
-    return {"ca": ca if os.path.isfile(ca) else None,
-            "index_urls": [u for key in ("index-url", "extra-index-url")
-                           for u in conf.get(key, "").split() if u.startswith(("http://", "https://"))],
-            "index_url_is_default": "index-url" not in conf or not conf["index-url"].startswith("http")}
+    return {"ca": ca if os.path.isfile(ca) else None, "index_url": next(iter(web("index-url")), None),
+            "extra_index_urls": web("extra-index-url")}
 
 
 def build_secrets(work: Path) -> list[str]:
+    """`buildah bud --secret` options: a pip.conf with this machine's index and CA bundle."""
     s = pip_settings()
     lines = ["[global]"]
     if s["ca"]:
         lines.append(f"cert = /run/secrets/{CA_SECRET}")
-    urls = s["index_urls"]
-    if urls and not s["index_url_is_default"]:
-        lines.append(f"index-url = {urls[0]}")
-        urls = urls[1:]
-    if urls:
-        lines.append("extra-index-url = " + " ".join(urls))
+    if s["index_url"]:
+        lines.append(f"index-url = {s['index_url']}")
+    if s["extra_index_urls"]:
+        lines.append("extra-index-url = " + " ".join(s["extra_index_urls"]))
     conf = work / "pip.conf"
     conf.write_text("\n".join(lines) + "\n")
-    say(f"pip in the build: CA bundle {s['ca'] or '(the image’s own)'}, "
-        f"index {'PyPI' if s['index_url_is_default'] else s['index_urls'][0]}"
-        f"{', extra ' + ' '.join(urls) if urls else ''} (as build secrets, not kept in the image)")
+    say(f"pip in the build: CA bundle {s['ca'] or '(the image’s own)'}, index "
+        f"{' + '.join([s['index_url'] or 'PyPI', *s['extra_index_urls']])} "
+        f"(as build secrets, not kept in the image)")
     out = ["--secret", f"id={PIP_CONF_SECRET},src={conf}"]
     if s["ca"]:
         out += ["--secret", f"id={CA_SECRET},src={s['ca']}"]
