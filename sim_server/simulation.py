@@ -37,6 +37,13 @@ class Event:
         return cls(e["kind"], e["frame"], e["t_s"], e["data"])
 
 
+def _mach_floor_speed_bound_ft_s(floor: float) -> float:
+    """An inertial speed above which Mach cannot be below `floor`: the speed of sound is under
+    1,200 ft/s in every shipped atmosphere (1,116 at sea level) and the air moves with the
+    earth at under 1,600 ft/s."""
+    return floor * 1200.0 + 1600.0
+
+
 def steps_per_frame(scenario: Scenario) -> int:
     integ = scenario.integration
     if integ.fine_dt_s is not None or scenario.model.formulation == "report_12state":
@@ -260,6 +267,7 @@ class Simulation(CommandQueue):
         self._prev2_alt = prev[3] if prev is not None else self.altitude_ft(y_prev)
         self._prev = (t, self.y, self.cmd.as_tuple(), alt)
 
+        self._detect_mach_floor(t)
         stop = self.scenario.stop
         if stop.altitude_below_ft is not None and alt < stop.altitude_below_ft:
             above = self.outputs_at(t_prev, y_prev, cmd_prev)
@@ -273,6 +281,31 @@ class Simulation(CommandQueue):
             self._end("time", self.outputs_at(t, self.y, self.cmd.as_tuple()))
         elif t >= stop.max_time_s - 1e-9:
             self._end("max_time", self.outputs_at(t, self.y, self.cmd.as_tuple()))
+
+    def _detect_mach_floor(self, t: float) -> None:
+        """Event `mach_floor` at the first step end where the glider's Mach is below the floor
+        its trimmed aerodynamics are held at (docs/model/reentry.md 13.4.12): the coefficients
+        are then no longer the report's. Once per run, in every driver (fast time, serve,
+        verify), because the core raises it."""
+        floor = getattr(self.scenario.vehicle, "mach_floor", None)
+        if floor is None:
+            return
+        y = self.y
+        if self.scenario.model.formulation == "report_12state":
+            v2 = y[0] * y[0] + y[1] * y[1] + y[2] * y[2]          # inertial body velocity
+        else:
+            v2 = y[3] * y[3] + y[4] * y[4] + y[5] * y[5]          # inertial ECI velocity
+        # cheap bound first: Mach < floor needs |V| < floor * a_max + the earth's rotation
+        if v2 > _mach_floor_speed_bound_ft_s(floor) ** 2:
+            return
+        if self.event("mach_floor") is not None:
+            return
+        aux: dict = {}
+        self._f(t, y, self.cmd.as_tuple(), aux)        # one derivative call: Mach at y
+        if aux["mach"] < floor:
+            self.events.append(Event("mach_floor", self.frame, t,
+                                     {"mach": aux["mach"], "floor": floor,
+                                      "alt_ft": self.altitude_ft()}))
 
     def _end(self, reason: str, data: dict) -> None:
         if self.ended:

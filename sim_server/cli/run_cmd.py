@@ -160,5 +160,15 @@ def run(args) -> int:
     print()
     for line in event_table(sim):
         print(line)
+    for line in mach_floor_lines(sim):
+        print(line)
     sys.stdout.flush()
     return 0
+
+
+def mach_floor_lines(sim) -> list[str]:
+    """A note per `mach_floor` event: below it the glider's coefficients are held, not the
+    report's (docs/model/reentry.md 13.4.12)."""
+    return [f"note: Mach {e.data['mach']:.4f} < {e.data['floor']:g} at t {e.t_s:,.2f} s, "
+            f"{e.data['alt_ft']:,.0f} ft: the trimmed aerodynamics are held at M = "
+            f"{e.data['floor']:g} from here on" for e in sim.events if e.kind == "mach_floor"]

@@ -48,6 +48,9 @@ def _seed(args) -> bool:
         print(line)
     n_fail = sum(c.failed for c in rep.checks)
     n_rep = sum(c.status == "reported" for c in rep.checks)
+    from sim_server.verify.seed import mach_floor_notes
+    for note in mach_floor_notes(rep.flights):
+        print(f"mach floor: {note}")
     print(f"\nseed: {len(rep.checks)} numbers, {n_fail} failed, {n_rep} reported (suspect cells)")
     md = write_seed_report(rep, Path(args.docs), plots=not args.no_plots)
     print(f"wrote {md}")

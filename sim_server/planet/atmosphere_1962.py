@@ -11,9 +11,13 @@ import math
 
 RHO0_SLUG_FT3 = 0.002378
 H0_FT = 31_600.0
-# a = sqrt(gamma R* T / M_w): gamma 1.4, R* 49,719.64 ft lb/(R slug-mol), M_w 28.966 -> 49.02 sqrt(T)
+# a = sqrt(gamma R* T / M_w): gamma 1.4, R* 49,719.64 ft lb/(R slug-mol), M_w 28.966. A chosen
+# 49.02118, computed from the report's constants rather than its printed, rounded "49.02": the
+# constants are what the report states, and the rounding moves the reference runs by about
+# 1 ft at the end point and 0.002 deg in heading, far inside every bar
+# (docs/model/reentry.md 3.3).
 SOUND_K = math.sqrt(1.4 * 49_719.64 / 28.966)
-PRESSURE_R = 1716.5          # P = rho R T, lb/ft^2 (13.3.6: the printed 3090.24 is ~1.8x off)
+PRESSURE_R = 1716.5          # P = rho R T, lb/ft^2 (docs/model/reentry.md 3.3: the printed 3090.24 is ~1.8x off)
 
 _T_BREAKS_FT = (0.0, 36_500.0, 82_000.0, 156_000.0, 175_000.0, 250_000.0)
 _T_VALUES_R = (518.688, 389.988, 389.988, 508.788, 508.788, 354.35)

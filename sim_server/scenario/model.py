@@ -73,7 +73,11 @@ class GliderVehicle:
     name: str = "navtradevcen_glider"
     wing_loading_psf: float = 23.6
     gx: float = -0.66    # (Iy - Iz)/Ix
-    gy: float = 0.94     # (Iz - Ix)/Iy
+    # (Iz - Ix)/Iy, illegible in the report. A choice: 0.94, the two digits Gx and Gz are
+    # printed to, not the inertia identity's 0.940607 = -(Gx + Gz)/(1 + Gx Gz); the identity
+    # value moves Case III by 0.33 ft at the first maximum and 0.0006 deg in alpha_max
+    # (docs/model/reentry.md 5).
+    gy: float = 0.94
     gz: float = -0.74    # (Ix - Iy)/Iz
     nose_radius_ft: float = 0.5
     cx: float = -0.025                    # Eq. 5.3

@@ -91,7 +91,6 @@ class Server:
         self._frames_stepped = 0
         self._events_sent = 0
         self._limits = {"limit_heating": False, "limit_qbar": False, "limit_load_factor": False}
-        self._mach_low = False
         self.every = 1
         self.writer = None
         self.session_path = None
@@ -361,13 +360,8 @@ class Server:
             if above != self._limits[kind]:
                 self._limits[kind] = above
                 self._emit_event(kind, {"above": above, "value": value, "limit": limit})
-        floor = getattr(self.scenario.vehicle, "mach_floor", None)
-        if floor is None:
-            return
-        low = out["mach"] < floor
-        if low and not self._mach_low:
-            self._emit_event("mach_floor", {"mach": out["mach"]})
-        self._mach_low = low
+        # the Mach-2 floor's event comes from the core (Simulation._detect_mach_floor), so fast
+        # time and verify raise it too
 
     # ----- commands and controls at the frame boundary ---------------------------------------
     def _drain_commands(self) -> int:

@@ -116,6 +116,11 @@ def write_seed_report(rep, docs: Path, plots: bool = True) -> Path:
     for img in images:
         lines += [f"![{img}]({img})", ""]
     lines += markdown_table(rep.checks)
+    from sim_server.verify.seed import mach_floor_notes
+    notes = mach_floor_notes(rep.flights)
+    if notes:
+        lines += ["", "**Mach-2 coefficient floor** (docs/model/reentry.md 13.4.12) engaged "
+                  "before the stop altitude in:", ""] + [f"- {n}" for n in notes]
     path = docs / "seed.md"
     path.write_text("\n".join(lines) + "\n")
     return path

@@ -38,6 +38,22 @@ class Flight:
     crossing: dict | None          # interpolated to the stop altitude
     history: list = field(default_factory=list)     # every 1 s (or every step on coarser grids)
     window: list = field(default_factory=list)      # every step inside T62_WINDOW_S
+    mach_floor: dict | None = None  # the `mach_floor` event's data, if the floor engaged
+
+
+def mach_floor_notes(flights: dict) -> list[str]:
+    """One line per flown variant whose Mach fell below the glider's coefficient floor before
+    the stop (docs/model/reentry.md 13.4.12): its last points use held, not published,
+    aerodynamics."""
+    out = []
+    for key, fl in flights.items():
+        mf = fl.mach_floor
+        if mf:
+            label = key if isinstance(key, str) else " ".join(str(k) for k in key)
+            out.append(f"{label}: Mach {mf['mach']:.4f} < {mf['floor']:g} at {mf['alt_ft']:,.0f} ft "
+                       "(above the stop altitude): the aerodynamics are held at M = "
+                       f"{mf['floor']:g} from there")
+    return out
 
 
 def has_185_step(sc: Scenario) -> bool:
@@ -78,8 +94,9 @@ def fly_for_tables(sc: Scenario, history_every_s: float = 1.0) -> Flight:
     mn = sim.event("first_altitude_minimum")
     mx = sim.event("first_altitude_maximum")
     end = sim.end_last_above if sim.end_last_above is not None else sim.outputs()
+    mf = sim.event("mach_floor")
     return Flight(sc.name, sc, mn.data if mn else {}, mx.data if mx else {}, end, sim.end_crossing,
-                  hist, win)
+                  hist, win, mf.data if mf else None)
 
 
 def _val(o: dict, key: str) -> float:
