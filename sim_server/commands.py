@@ -14,6 +14,30 @@ AXES = ("alpha", "beta", "bank")
 _RANGES_DEG = {"alpha": (-10.0, 50.0), "beta": (-20.0, 20.0), "bank": (-180.0, 180.0)}
 RANGES_RAD = {k: (math.radians(a), math.radians(b)) for k, (a, b) in _RANGES_DEG.items()}
 MAX_RATE_RAD_S = math.radians(20.0)
+AXIS_INDEX = {a: i for i, a in enumerate(AXES)}
+BANK = AXIS_INDEX["bank"]
+_LO_RAD = tuple(RANGES_RAD[a][0] for a in AXES)
+_HI_RAD = tuple(RANGES_RAD[a][1] for a in AXES)
+
+
+# Plain functions of plain numbers (axis by index): CommandState and the compiled kernel share
+# them, so a ramp moves the same bits under either kernel.
+def limit_axis(i, value):
+    """The value an axis takes: bank wrapped to (-pi, pi], alpha and beta clamped."""
+    if i == BANK:
+        return wrap_pi(value)
+    return min(max(value, _LO_RAD[i]), _HI_RAD[i])
+
+
+def ramp_step(i, cur, target_rad, rate_rad_s, h_s):
+    """One integration step h_s of a ramp on axis i: (new value, ramp finished)."""
+    diff = target_rad - cur
+    if i == BANK:
+        diff = wrap_pi(diff)
+    d = rate_rad_s * h_s
+    if abs(diff) <= d:
+        return limit_axis(i, target_rad), True
+    return limit_axis(i, cur + (d if diff > 0.0 else -d)), False
 
 
 @dataclass
@@ -88,12 +112,7 @@ class CommandState:
         return getattr(self, axis + "_rad")
 
     def _put(self, axis: str, value: float) -> None:
-        if axis == "bank":
-            value = wrap_pi(value)
-        else:
-            lo, hi = RANGES_RAD[axis]
-            value = min(max(value, lo), hi)
-        setattr(self, axis + "_rad", value)
+        setattr(self, axis + "_rad", limit_axis(AXIS_INDEX[axis], value))
 
     def apply(self, kind: str, op: str, value_rad: float, rate_rad_s: float = 0.0,
               mode: str = "") -> None:
@@ -116,15 +135,10 @@ class CommandState:
             return
         done = []
         for axis, ramp in self.ramps.items():
-            cur = self.get(axis)
-            diff = ramp.target_rad - cur
-            if axis == "bank":
-                diff = wrap_pi(diff)
-            d = ramp.rate_rad_s * h_s
-            if abs(diff) <= d:
-                self._put(axis, ramp.target_rad)
+            value, finished = ramp_step(AXIS_INDEX[axis], self.get(axis), ramp.target_rad,
+                                        ramp.rate_rad_s, h_s)
+            setattr(self, axis + "_rad", value)
+            if finished:
                 done.append(axis)
-            else:
-                self._put(axis, cur + (d if diff > 0.0 else -d))
         for axis in done:
             del self.ramps[axis]

@@ -21,7 +21,17 @@ def fly(sim, *, script=None, recorder=None, sample=None, every_s: float = 1.0,
     if sample is not None:
         sample(sim)
     next_t = every_s
-    while sim.step_frame():
+    # with nothing to do between samples, a core that can (the compiled kernel) steps the
+    # frames in between in one call: the same frames, the same bits
+    batch = feeder is None and recorder is None and hasattr(sim, "step_frames")
+    while True:
+        if batch:
+            n = 1 << 30 if sample is None else max(1, sim.frame_at_or_after(next_t) - sim.frame)
+            sim.step_frames(n)
+            if sim.ended:
+                break
+        elif not sim.step_frame():
+            break
         if feeder is not None:
             feeder.at_boundary()
         if recorder is not None:

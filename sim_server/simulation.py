@@ -10,9 +10,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from sim_server import schema
+from sim_server import kernel, schema
 from sim_server.command_queue import CommandQueue
-from sim_server.commands import AppliedCommand, CommandState, PendingCommand
+from sim_server.commands import AXES, AppliedCommand, CommandState, PendingCommand
 from sim_server.dynamics import initial, production, report12, rigid_body
 from sim_server.dynamics.rk4 import rk4_step
 from sim_server.guidance import gamma_hold_bank
@@ -61,9 +61,14 @@ class Simulation(CommandQueue):
 
     GUIDANCE_MODES = schema.GUIDANCE_MODES
 
-    def __init__(self, scenario: Scenario):
+    def __init__(self, scenario: Scenario, kernel_name: str | None = None):
+        """`kernel_name`: "python" or "numba" (default: the process's, sim_server.kernel).
+        The production glider steps in the frame kernel (sim_server.kernel.glider_frame), the
+        other formulations step by step here; `self.kernel` names the kernel that runs."""
         self.scenario = scenario
         m = scenario.model
+        self.kernel = "python"
+        self._kfn = None
         if isinstance(scenario.vehicle, GenericVehicle):
             # the NESC rigid body: same state layout as production (ECI, quaternion)
             self._f = rigid_body.make_derivative(m, scenario.vehicle, scenario.controller)
@@ -78,11 +83,47 @@ class Simulation(CommandQueue):
             raise ValueError(f"unknown formulation {m.formulation!r}")
         self.grid = StepGrid.from_integration(scenario.integration)
         self.steps_per_frame = steps_per_frame(scenario)
+        if m.formulation == "production" and not isinstance(scenario.vehicle, GenericVehicle):
+            self._setup_glider_kernel(kernel_name or kernel.active())
         self.epoch = 0
         self._schedule = self._build_schedule()
         self.reset(new_epoch=False)
 
     # ----- set-up --------------------------------------------------------------------------
+    def _setup_glider_kernel(self, name: str) -> None:
+        from sim_server.kernel import glider_frame as gf
+
+        sc = self.scenario
+        prm = production.production_params(sc.model, sc.vehicle, sc.controller)
+        fp = [0.0] * gf.N_FP
+        (fp[gf.F_DT], fp[gf.F_HAS_FINE], fp[gf.F_FINE_DT], fp[gf.F_K_FINE],
+         fp[gf.F_N_FINE]) = self.grid.as_vector()
+        fp[gf.F_RADIUS] = sc.model.radius_ft
+        stop = sc.stop
+        if stop.altitude_below_ft is not None:
+            fp[gf.F_HAS_ALT_BELOW], fp[gf.F_ALT_BELOW] = 1.0, stop.altitude_below_ft
+        if stop.time_s is not None:
+            fp[gf.F_HAS_TIME], fp[gf.F_TIME] = 1.0, stop.time_s
+        fp[gf.F_MAX_TIME] = stop.max_time_s
+        if name == "numba":
+            import numpy as np
+
+            self._kfn = kernel.compile(gf.glider_frame)
+            self._st = np.zeros(gf.N_ST)
+            self._kprm = np.array(prm, dtype=np.float64)
+            self._kfp = np.array(fp, dtype=np.float64)
+            self._to_list = np.ndarray.tolist
+        else:
+            self._kfn = gf.glider_frame
+            self._st = [0.0] * gf.N_ST
+            self._kprm = prm
+            self._kfp = tuple(fp)
+            self._to_list = list
+        self._gf = gf
+        self.kernel = name
+        self._y_synced = None          # the list last copied out of the kernel's state
+        self._cmd_pushed = None
+
     def _build_schedule(self):
         timed, by_event = [], []
         for i, c in enumerate(self.scenario.commands):
@@ -129,6 +170,8 @@ class Simulation(CommandQueue):
         self.end_last_above: dict | None = None
         self.end_crossing: dict | None = None
         self._seq = len(self.scenario.commands)
+        if self._kfn is not None:
+            self._kernel_push()
         self._apply_due()                  # commands due at frame 0 are in force from frame 0
 
     # ----- time ----------------------------------------------------------------------------
@@ -210,15 +253,50 @@ class Simulation(CommandQueue):
         """Advance one frame. Returns False once the run has ended (nothing more steps)."""
         if self.ended:
             return False
-        for _ in range(self.steps_per_frame):
-            self._step_once()
-            if self.ended:
-                break
+        if self._kfn is not None:
+            self._kernel_frame()
+        else:
+            for _ in range(self.steps_per_frame):
+                self._step_once()
+                if self.ended:
+                    break
         self.frame = -(-self.step_index // self.steps_per_frame)
         # the new boundary: commands due at this frame take effect before the next step, so
         # state frame k already shows the commands in force from k on
         self._apply_due()
         return not self.ended
+
+    def step_frames(self, n: int) -> int:
+        """Advance up to n frames, the same bits as n step_frame() calls; fewer when a frame
+        boundary needs Python (a command due, gamma_hold guidance, an event, the end). Returns
+        the frames advanced. In the compiled kernel the frames between go in one call."""
+        start = self.frame
+        if self._kfn is None or n <= 1:
+            for _ in range(n):
+                if not self.step_frame():
+                    break
+            return self.frame - start
+        if self.ended:
+            return 0
+        last = start + n
+        if self.pending and self.pending[0][0] < last:
+            last = max(self.pending[0][0], start + 1)
+        if self.cmd.guidance_mode == "gamma_hold":
+            last = start + 1
+        spf = self.steps_per_frame
+        k_end = self.step_index + (last - start) * spf
+        ramps = self._kernel_sync_in()
+        flags = self._kfn(self._st, self._kprm, self._kfp, k_end)
+        self._kernel_pull(ramps)
+        if flags != 0:
+            # the frame the flagged step belongs to, as step_frame numbers it; finish that frame
+            self.frame = (self.step_index - 1) // spf
+            self._kernel_flags(flags)
+            if not self.ended and self.step_index % spf != 0:
+                self._kernel_frame_rest(-(-self.step_index // spf) * spf, ramps)
+        self.frame = -(-self.step_index // spf)
+        self._apply_due()
+        return self.frame - start
 
     def _step_once(self) -> None:
         k = self.step_index
@@ -255,32 +333,143 @@ class Simulation(CommandQueue):
         if prev is not None and self._prev2_alt is not None:
             p_t, p_y, p_cmd, p_alt = prev
             if not self._found_min and p_alt < self._prev2_alt and alt >= p_alt:
-                self._found_min = True
-                out = self.outputs_at(p_t, p_y, p_cmd)
-                self.events.append(Event("first_altitude_minimum", self.frame, p_t, out))
-                self._event_fired("first_altitude_minimum")
+                self._extremum("first_altitude_minimum", p_t, p_y, p_cmd)
             elif self._found_min and not self._found_max and p_alt > self._prev2_alt and alt <= p_alt:
-                self._found_max = True
-                out = self.outputs_at(p_t, p_y, p_cmd)
-                self.events.append(Event("first_altitude_maximum", self.frame, p_t, out))
-                self._event_fired("first_altitude_maximum")
+                self._extremum("first_altitude_maximum", p_t, p_y, p_cmd)
         self._prev2_alt = prev[3] if prev is not None else self.altitude_ft(y_prev)
         self._prev = (t, self.y, self.cmd.as_tuple(), alt)
 
         self._detect_mach_floor(t)
         stop = self.scenario.stop
         if stop.altitude_below_ft is not None and alt < stop.altitude_below_ft:
-            above = self.outputs_at(t_prev, y_prev, cmd_prev)
-            below = self.outputs_at(t, self.y, self.cmd.as_tuple())
-            self.end_last_above = above
-            self.end_crossing = _interpolate_crossing(above, below, stop.altitude_below_ft)
-            self._end("altitude_below", {"last_above": above, "crossing": self.end_crossing})
+            self._stop("altitude_below", t_prev, y_prev, cmd_prev)
         elif alt < 0.0:
-            self._end("ground_contact", self.outputs_at(t, self.y, self.cmd.as_tuple()))
+            self._stop("ground_contact")
         elif stop.time_s is not None and t >= stop.time_s - 1e-9:
-            self._end("time", self.outputs_at(t, self.y, self.cmd.as_tuple()))
+            self._stop("time")
         elif t >= stop.max_time_s - 1e-9:
-            self._end("max_time", self.outputs_at(t, self.y, self.cmd.as_tuple()))
+            self._stop("max_time")
+
+    def _extremum(self, kind: str, p_t: float, p_y: list, p_cmd: tuple) -> None:
+        """The first altitude minimum / maximum, found at the sample (p_t, p_y, p_cmd)."""
+        if kind == "first_altitude_minimum":
+            self._found_min = True
+        else:
+            self._found_max = True
+        out = self.outputs_at(p_t, p_y, p_cmd)
+        self.events.append(Event(kind, self.frame, p_t, out))
+        self._event_fired(kind)
+
+    def _stop(self, reason: str, t_prev: float = 0.0, y_prev=None, cmd_prev=None) -> None:
+        """A stop condition met after the step from (t_prev, y_prev, cmd_prev) to now."""
+        now = self.outputs_at(self.t_s, self.y, self.cmd.as_tuple())
+        if reason == "altitude_below":
+            above = self.outputs_at(t_prev, y_prev, cmd_prev)
+            self.end_last_above = above
+            self.end_crossing = _interpolate_crossing(above, now,
+                                                      self.scenario.stop.altitude_below_ft)
+            self._end("altitude_below", {"last_above": above, "crossing": self.end_crossing})
+        else:
+            self._end(reason, now)
+
+    # ----- the frame kernel (production glider) ---------------------------------------------
+    def _kernel_frame(self) -> None:
+        """One frame in the kernel; its flags become events exactly as in `_detect`."""
+        ramps = self._kernel_sync_in()
+        self._kernel_frame_rest(self.step_index + self.steps_per_frame, ramps)
+
+    def _kernel_sync_in(self) -> bool:
+        """Copy what Python changed since the last call (state, commands) into the kernel's
+        vector; returns whether ramps are active (then the commands come back out)."""
+        st, gf = self._st, self._gf
+        if self.y is not self._y_synced:
+            st[gf.Y:gf.Y + gf.N_Y] = self.y
+        c = self.cmd
+        ramps = bool(c.ramps)
+        if ramps or (c.alpha_rad, c.beta_rad, c.bank_rad) != self._cmd_pushed:
+            self._kernel_push_cmd()
+        return ramps
+
+    def _kernel_frame_rest(self, k_end: int, ramps: bool) -> None:
+        st, fn, prm, fp = self._st, self._kfn, self._kprm, self._kfp
+        while True:
+            flags = fn(st, prm, fp, k_end)
+            self._kernel_pull(ramps)
+            if flags == 0:
+                return
+            self._kernel_flags(flags)
+            if self.ended or self.step_index >= k_end:
+                return
+
+    def _kernel_pull(self, ramps: bool) -> None:
+        st, gf = self._st, self._gf
+        self.step_index = int(st[gf.K])
+        y = self._to_list(st[gf.Y:gf.Y + gf.N_Y])
+        self.y = self._y_synced = y
+        if ramps:
+            c = self.cmd
+            c.alpha_rad, c.beta_rad, c.bank_rad = (float(st[gf.CMD]), float(st[gf.CMD + 1]),
+                                                   float(st[gf.CMD + 2]))
+            for axis in list(c.ramps):
+                if st[gf.RAMP_ON + AXES.index(axis)] == 0.0:
+                    del c.ramps[axis]
+            self._cmd_pushed = (c.alpha_rad, c.beta_rad, c.bank_rad)
+
+    def _kernel_flags(self, flags: int) -> None:
+        st, gf, vec = self._st, self._gf, self._to_list
+        if flags & (gf.EV_MIN | gf.EV_MAX):
+            kind = "first_altitude_minimum" if flags & gf.EV_MIN else "first_altitude_maximum"
+            self._extremum(kind, float(st[gf.EV_T]), vec(st[gf.EV_Y:gf.EV_Y + gf.N_Y]),
+                           tuple(vec(st[gf.EV_CMD:gf.EV_CMD + 3])))
+        if flags & gf.END_ALTITUDE_BELOW:
+            self._stop("altitude_below", float(st[gf.T_START]),
+                       vec(st[gf.Y_START:gf.Y_START + gf.N_Y]),
+                       tuple(vec(st[gf.CMD_START:gf.CMD_START + 3])))
+        elif flags & gf.END_GROUND:
+            self._stop("ground_contact")
+        elif flags & gf.END_TIME:
+            self._stop("time")
+        elif flags & gf.END_MAX_TIME:
+            self._stop("max_time")
+
+    def _kernel_push_cmd(self) -> None:
+        st, gf, c = self._st, self._gf, self.cmd
+        st[gf.CMD], st[gf.CMD + 1], st[gf.CMD + 2] = c.alpha_rad, c.beta_rad, c.bank_rad
+        for i, axis in enumerate(AXES):
+            r = c.ramps.get(axis)
+            st[gf.RAMP_ON + i] = 0.0 if r is None else 1.0
+            st[gf.RAMP_TARGET + i] = 0.0 if r is None else r.target_rad
+            st[gf.RAMP_RATE + i] = 0.0 if r is None else r.rate_rad_s
+        self._cmd_pushed = (c.alpha_rad, c.beta_rad, c.bank_rad)
+
+    def _kernel_push(self) -> None:
+        """Copy the whole stepping state (after reset / restore) into the kernel's vector."""
+        st, gf = self._st, self._gf
+        st[gf.Y:gf.Y + gf.N_Y] = self.y
+        self._y_synced = None
+        self._kernel_push_cmd()
+        prev = self._prev
+        if prev is None:
+            st[gf.DET_HAS] = 0.0
+        else:
+            st[gf.DET_T] = prev[0]
+            st[gf.DET_Y:gf.DET_Y + gf.N_Y] = list(prev[1])
+            st[gf.DET_CMD:gf.DET_CMD + 3] = list(prev[2])
+            st[gf.DET_ALT] = prev[3]
+            st[gf.DET_HAS] = 1.0
+        st[gf.PREV2_HAS] = 0.0 if self._prev2_alt is None else 1.0
+        st[gf.PREV2_ALT] = 0.0 if self._prev2_alt is None else self._prev2_alt
+        st[gf.FOUND_MIN] = 1.0 if self._found_min else 0.0
+        st[gf.FOUND_MAX] = 1.0 if self._found_max else 0.0
+        st[gf.K] = float(self.step_index)
+
+    def _kernel_pull_detector(self) -> None:
+        """The detector's previous samples back into Python (snapshots keep them)."""
+        st, gf, vec = self._st, self._gf, self._to_list
+        self._prev = None if st[gf.DET_HAS] == 0.0 else (
+            float(st[gf.DET_T]), vec(st[gf.DET_Y:gf.DET_Y + gf.N_Y]),
+            tuple(vec(st[gf.DET_CMD:gf.DET_CMD + 3])), float(st[gf.DET_ALT]))
+        self._prev2_alt = None if st[gf.PREV2_HAS] == 0.0 else float(st[gf.PREV2_ALT])
 
     def _detect_mach_floor(self, t: float) -> None:
         """Event `mach_floor` at the first step end where the glider's Mach is below the floor
@@ -332,6 +521,8 @@ class Simulation(CommandQueue):
         """The core's whole mutable state as a flat record of dicts, lists, floats, ints and
         strings (msgpack carries it bit for bit): an instructor's snapshot, a session's
         archive record (sim_server.session.archive) and a resumed session's start."""
+        if self._kfn is not None:
+            self._kernel_pull_detector()
         prev = self._prev
         return {
             "core": "glider", "y": list(self.y), "step_index": self.step_index,
@@ -373,6 +564,8 @@ class Simulation(CommandQueue):
         self.last_command = dict(d["last_command"]) if d["last_command"] else None
         self.end_last_above = plain(d.get("end_last_above"))
         self.end_crossing = plain(d.get("end_crossing"))
+        if self._kfn is not None:
+            self._kernel_push()
 
 
 def _interpolate_crossing(above: dict, below: dict, alt_ft: float) -> dict:

@@ -29,18 +29,18 @@ class StepGrid:
 
     def time(self, k: int) -> float:
         """Sim time after k steps."""
-        if self.fine_dt_s is None or k <= self.k_fine_start:
-            return k * self.dt_s
-        t0 = self.k_fine_start * self.dt_s
-        if k <= self.k_fine_start + self.n_fine:
-            return t0 + (k - self.k_fine_start) * self.fine_dt_s
-        return t0 + self.n_fine * self.fine_dt_s + (k - self.k_fine_start - self.n_fine) * self.dt_s
+        return grid_time(k, self.dt_s, self.fine_dt_s is not None, self.fine_dt_s or 0.0,
+                         self.k_fine_start, self.n_fine)
 
     def step(self, k: int) -> float:
         """Size of step k (from time(k) to time(k+1))."""
-        if self.fine_dt_s is not None and self.k_fine_start <= k < self.k_fine_start + self.n_fine:
-            return self.fine_dt_s
-        return self.dt_s
+        return grid_step(k, self.dt_s, self.fine_dt_s is not None, self.fine_dt_s or 0.0,
+                         self.k_fine_start, self.n_fine)
+
+    def as_vector(self) -> tuple:
+        """(dt, has_fine, fine_dt, k_fine_start, n_fine) as floats, for the compiled kernel."""
+        return (self.dt_s, 1.0 if self.fine_dt_s is not None else 0.0, self.fine_dt_s or 0.0,
+                float(self.k_fine_start), float(self.n_fine))
 
     def first_step_at_or_after(self, t_s: float) -> int:
         """Smallest k with time(k) >= t_s (to within 1e-9 s, so 185.0 lands on 185)."""
@@ -51,3 +51,21 @@ class StepGrid:
         while k > 0 and self.time(k - 1) >= t_s - 1e-9:
             k -= 1
         return k
+
+
+# The grid as plain functions of plain numbers: StepGrid and the compiled kernel share them.
+def grid_time(k, dt_s, has_fine, fine_dt_s, k_fine_start, n_fine):
+    """Sim time after k steps."""
+    if not has_fine or k <= k_fine_start:
+        return k * dt_s
+    t0 = k_fine_start * dt_s
+    if k <= k_fine_start + n_fine:
+        return t0 + (k - k_fine_start) * fine_dt_s
+    return t0 + n_fine * fine_dt_s + (k - k_fine_start - n_fine) * dt_s
+
+
+def grid_step(k, dt_s, has_fine, fine_dt_s, k_fine_start, n_fine):
+    """Size of step k (from time(k) to time(k+1))."""
+    if has_fine and k_fine_start <= k < k_fine_start + n_fine:
+        return fine_dt_s
+    return dt_s

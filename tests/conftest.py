@@ -36,3 +36,16 @@ def server_factory(tmp_path):
     yield make
     for s in made:
         s.stop()
+
+
+def pytest_sessionstart(session):
+    """Compile the numba kernel once before any test starts a server subprocess, so a cold
+    cache (a fresh machine) costs one compile here rather than a server's start-up timeout."""
+    try:
+        from sim_server import kernel
+        if kernel.select() == "numba":
+            from sim_server.scenario.loader import load_scenario
+            from sim_server.simulation import Simulation
+            Simulation(load_scenario("case3"), "numba").step_frame()
+    except Exception:       # the tests themselves report whatever is wrong
+        pass

@@ -50,6 +50,13 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    if hasattr(args, "kernel"):
+        from sim_server import kernel
+        try:
+            kernel.select(args.kernel)
+        except ValueError as e:           # $UDOFTT_KERNEL misspelt
+            print(f"udoftt: {kernel.ENV}: {e}", file=sys.stderr)
+            return 2
     try:
         return int(args.func(args) or 0)
     except ScenarioError as e:

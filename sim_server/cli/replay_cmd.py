@@ -18,6 +18,8 @@ def add_parser(sub) -> None:
     p.add_argument("--from", dest="from_t", type=float, metavar="T",
                    help="start at sim time T (of the last epoch): --verify re-flies from the "
                    "nearest archive snapshot at or before T, --publish starts there")
+    p.add_argument("--kernel", choices=("python", "numba"),
+                   help="stepping kernel (default: $UDOFTT_KERNEL, else numba when installed)")
     p.add_argument("--publish", action="store_true", help="re-publish the recording on Zenoh")
     p.add_argument("--speed", default="1", metavar="X", help="with --publish: speed factor")
     p.add_argument("--to-rrd", metavar="FILE", help="write the panel's views to an .rrd file")

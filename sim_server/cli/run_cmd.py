@@ -23,6 +23,8 @@ def add_parser(sub) -> None:
                    help="time-history sample interval for --out .csv (default 1 s)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario value, e.g. --set model.rotation=false")
+    p.add_argument("--kernel", choices=("python", "numba"),
+                   help="stepping kernel (default: $UDOFTT_KERNEL, else numba when installed)")
     p.add_argument("--script", metavar="FILE", help="fly a pilot script (the console's script "
                    "language, sim_server.script): `at 185 s bank step 45 deg`, ...")
     p.set_defaults(func=run)

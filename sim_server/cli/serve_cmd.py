@@ -30,6 +30,8 @@ def add_parser(sub) -> None:
     p.add_argument("--exit-at-end", action="store_true", help="exit when the scenario ends")
     p.add_argument("--paused", action="store_true", help="start paused")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--kernel", choices=("python", "numba"),
+                   help="stepping kernel (default: $UDOFTT_KERNEL, else numba when installed)")
     p.add_argument("--stats-dump", metavar="FILE",
                    help="at exit, write every frame's start lateness and CPU time (benchmarks)")
     p.add_argument("--resume", metavar="FILE",

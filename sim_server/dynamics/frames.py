@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+from sim_server.kernel.mathfns import fmod
+
 Mat3 = tuple[float, float, float, float, float, float, float, float, float]
 Quat = tuple[float, float, float, float]
 
@@ -115,9 +117,30 @@ def C_from_quat(q: Quat) -> Mat3:
     )
 
 
+def ned_rows_eci(x, y, rxy, slat, clat):
+    """(cos lon, sin lon, the N, E, D rows of C_ned_from_eci) at ECI position (x, y, .) with
+    rxy = sqrt(x^2 + y^2) and latitude (slat, clat); E has no z component. On the axis
+    (rxy = 0) the longitude is taken as 0."""
+    if rxy > 0.0:
+        clon = x / rxy
+        slon = y / rxy
+    else:
+        clon, slon = 1.0, 0.0
+    return (clon, slon, -slat * clon, -slat * slon, clat, -slon, clon,
+            -clat * clon, -clat * slon, -slat)
+
+
+def quat_rates(q0, q1, q2, q3, p, q, r):
+    """d/dt of the scalar-first quaternion of C_body_from_a with body rates (p, q, r) rad/s."""
+    return (-0.5 * (p * q1 + q * q2 + r * q3),
+            0.5 * (p * q0 + r * q2 - q * q3),
+            0.5 * (q * q0 - r * q1 + p * q3),
+            0.5 * (r * q0 + q * q1 - p * q2))
+
+
 def wrap_pi(a: float) -> float:
     """Angle wrapped to (-pi, pi]."""
-    a = math.fmod(a + math.pi, 2.0 * math.pi)
+    a = fmod(a + math.pi, 2.0 * math.pi)
     if a <= 0.0:
         a += 2.0 * math.pi
     return a - math.pi

@@ -9,14 +9,23 @@ other coordinates (13.4, "Production formulation"): no polar or vertical-attitud
 in the state, and the complete transport rate. The Euler angles, alpha, beta and their rates
 are computed outputs that the ideal controller (section 6) acts on.
 
-`make_derivative` binds every constant into a closure so the hot path does local-variable
-arithmetic only: scalar `math` calls (CPU-independent results), no numpy, no dicts.
+The derivative is one plain-Python function, `production_terms(t, y, cmd, prm)`, of the state,
+the commands in force and a flat parameter vector (`production_params`): scalar `math` calls and
+arithmetic only (CPU-independent results), no numpy, no dicts, no closures. CPython runs it as the
+reference kernel; `sim_server.kernel` compiles the very same function with numba (no fastmath, no
+FMA contraction), so there is one formula in one home. `make_derivative` wraps it in the
+`f(t, y, cmd, out=None)` convention the other formulations share.
 """
 from __future__ import annotations
 
 import math
 
+from sim_server.dynamics.frames import C_from_quat, ned_rows_eci, quat_rates
+from sim_server.kernel.mathfns import fmod
 from sim_server.planet import atmosphere_1962
+from sim_server.planet.atmosphere_1962 import rho_and_sound as rho_and_sound_1962
+from sim_server.planet.us76 import us76 as us76_atmosphere
+from sim_server.planet.us76 import ussa62_isothermal_180k
 from sim_server.scenario.model import Controller, GliderVehicle, ModelOptions
 
 STATE_NAMES = ("x_eci_ft", "y_eci_ft", "z_eci_ft", "vx_eci_ft_s", "vy_eci_ft_s", "vz_eci_ft_s",
@@ -24,6 +33,18 @@ STATE_NAMES = ("x_eci_ft", "y_eci_ft", "z_eci_ft", "vx_eci_ft_s", "vy_eci_ft_s",
 N_STATE = len(STATE_NAMES)
 
 _TWO_PI = 2.0 * math.pi
+
+# atmosphere codes in the parameter vector
+ATM_1962, ATM_VACUUM, ATM_US76, ATM_USSA62 = 0, 1, 2, 3
+_ATM_CODES = {"navtradevcen_1962": ATM_1962, "vacuum": ATM_VACUUM, "us76": ATM_US76,
+              "ussa62_isothermal_180k": ATM_USSA62}
+
+# the parameter vector of `production_terms` (production_params builds it)
+(P_OMEGA, P_MU, P_R0, P_GRAVITY, P_G_CONST, P_ATM, P_DROP_VER_DOT, P_DROP_TRANSPORT,
+ P_AERO_SCALE, P_CX, P_CZ0, P_CZ1, P_CZ1M, P_CZ2, P_CZ2M, P_MACH_FLOOR, P_HEAT_K, P_GX, P_GY,
+ P_GZ, P_K_ANG, P_K_RATE) = range(22)
+N_PARAMS = 22
+GRAVITY_INVERSE_SQUARE, GRAVITY_CONSTANT, GRAVITY_NONE = 0.0, 1.0, 2.0
 
 
 def _vacuum(alt_ft):
@@ -54,24 +75,27 @@ def _atmosphere_pair(name: str):
     raise ValueError(f"unknown atmosphere {name!r}")
 
 
-def make_derivative(model: ModelOptions, vehicle: GliderVehicle, controller: Controller):
-    """Return f(t_s, y, cmd, out=None) -> dy/dt for the glider on a spherical earth.
+def glider_atmosphere(code, alt_ft):
+    """(rho slug/ft^3, a ft/s) of the atmosphere with code `code` (ATM_*)."""
+    if code == ATM_1962:
+        return rho_and_sound_1962(alt_ft)
+    if code == ATM_VACUUM:
+        return 0.0, 1.0     # no air: qbar = 0 and no heating; a only keeps Mach finite
+    if code == ATM_US76:
+        _t, _p, rho, a = us76_atmosphere(alt_ft)
+        return rho, a
+    _t, _p, rho, a = ussa62_isothermal_180k(alt_ft)
+    return rho, a
 
-    cmd = (alpha_c_rad, beta_c_rad, phi_c_rad), held constant within a step. If `out` is a
-    dict it is filled with the derived quantities of this evaluation (slow path, for outputs).
-    """
+
+def production_params(model: ModelOptions, vehicle: GliderVehicle, controller: Controller) -> tuple:
+    """The flat parameter vector (P_* order) of the glider on a spherical earth; checks options."""
     if model.shape != "sphere":
         raise ValueError("the glider formulation supports shape = sphere only")
-    omega = model.omega_rad_s
-    mu = model.mu_ft3_s2
-    r0_ft = model.radius_ft
-    g0 = model.g0_ft_s2
-    constant_g = model.gravity == "constant"
-    no_gravity = model.gravity == "none"
     if model.gravity not in ("inverse_square", "constant", "none"):
         raise ValueError(f"gravity {model.gravity!r} is not available for the glider")
-    g_const = model.g_constant_ft_s2
-    rho_and_sound = _atmosphere_pair(model.atmosphere)
+    if model.atmosphere not in _ATM_CODES:
+        raise ValueError(f"unknown atmosphere {model.atmosphere!r}")
     simp = set(model.simplifications)
     if simp & {"s5_omega_e_equals_omega", "s6_omega_bes_equals_omega"}:
         raise ValueError("S5 and S6 exist in the report_12state formulation only")
@@ -81,173 +105,210 @@ def make_derivative(model: ModelOptions, vehicle: GliderVehicle, controller: Con
         raise ValueError("omit_transport_vertical exists in the report_12state formulation only")
     if model.wind.kind != "none":
         raise ValueError("winds are not modelled for the glider (the report never used them)")
-
-    aero_scale = g0 / vehicle.wing_loading_psf          # F_A/m = qbar g0/(W/S) C  (Eq. 3.79)
-    cx = vehicle.cx
-    cz0, cz1, cz1m = vehicle.cz0, vehicle.cz1, vehicle.cz1m
-    cz2, cz2m = vehicle.cz2, vehicle.cz2m
-    mach_floor = vehicle.mach_floor
-    heat_k = vehicle.heating_k / math.sqrt(vehicle.nose_radius_ft)
-    gx_i, gy_i, gz_i = vehicle.gx, vehicle.gy, vehicle.gz
     wn, zeta = controller.wn_rad_s, controller.zeta
     k_ang = -wn * wn                 # K_phi = K_alpha = -wn^2, K_beta = +wn^2 (Eq. 4.41)
     k_rate = -2.0 * zeta * wn        # K_phidot = K_alphadot = -2 zeta wn, K_betadot = +2 zeta wn
     if not controller.enabled:
         k_ang = k_rate = 0.0
-    sqrt, atan2, asin, sin, cos, fabs, fmod = (math.sqrt, math.atan2, math.asin, math.sin,
-                                              math.cos, math.fabs, math.fmod)
+    gravity = {"inverse_square": GRAVITY_INVERSE_SQUARE, "constant": GRAVITY_CONSTANT,
+               "none": GRAVITY_NONE}[model.gravity]
+    prm = [0.0] * N_PARAMS
+    prm[P_OMEGA] = model.omega_rad_s
+    prm[P_MU] = model.mu_ft3_s2
+    prm[P_R0] = model.radius_ft
+    prm[P_GRAVITY] = gravity
+    prm[P_G_CONST] = model.g_constant_ft_s2
+    prm[P_ATM] = float(_ATM_CODES[model.atmosphere])
+    prm[P_DROP_VER_DOT] = 1.0 if drop_ver_dot else 0.0
+    prm[P_DROP_TRANSPORT] = 1.0 if drop_transport else 0.0
+    prm[P_AERO_SCALE] = model.g0_ft_s2 / vehicle.wing_loading_psf  # F_A/m = qbar g0/(W/S) C (3.79)
+    prm[P_CX] = vehicle.cx
+    prm[P_CZ0], prm[P_CZ1], prm[P_CZ1M] = vehicle.cz0, vehicle.cz1, vehicle.cz1m
+    prm[P_CZ2], prm[P_CZ2M] = vehicle.cz2, vehicle.cz2m
+    prm[P_MACH_FLOOR] = vehicle.mach_floor
+    prm[P_HEAT_K] = vehicle.heating_k / math.sqrt(vehicle.nose_radius_ft)
+    prm[P_GX], prm[P_GY], prm[P_GZ] = vehicle.gx, vehicle.gy, vehicle.gz
+    prm[P_K_ANG] = k_ang
+    prm[P_K_RATE] = k_rate
+    return tuple(prm)
+
+
+def production_terms(t, y, cmd, prm):
+    """dy/dt of the glider on a spherical earth, and the intermediate quantities the outputs use.
+
+    y: the 14-state (STATE_NAMES), indexable; cmd = (alpha_c_rad, beta_c_rad, phi_c_rad), held
+    constant within a step; prm: production_params. Returns (rates 14-tuple, aux tuple).
+    """
+    sqrt, atan2, asin, sin, cos, fabs = (math.sqrt, math.atan2, math.asin, math.sin, math.cos,
+                                         math.fabs)
     pi = math.pi
+    omega = prm[P_OMEGA]
+    x, yy, z = y[0], y[1], y[2]
+    vx, vy, vz = y[3], y[4], y[5]
+    q0, q1, q2, q3 = y[6], y[7], y[8], y[9]
+    p, q, r = y[10], y[11], y[12]
+    alpha_c, beta_c, phi_c = cmd[0], cmd[1], cmd[2]
+
+    # --- position: geocentric latitude, inertial longitude, local NED rows in ECI
+    rxy2 = x * x + yy * yy
+    rxy = sqrt(rxy2)
+    r2 = rxy2 + z * z
+    r_ft = sqrt(r2)
+    alt_ft = r_ft - prm[P_R0]
+    slat = z / r_ft
+    clat = rxy / r_ft
+    # (the inertial longitude: NED depends on it only)
+    clon, slon, n0, n1, n2, e0, e1, d0, d1, d2 = ned_rows_eci(x, yy, rxy, slat, clat)
+
+    # --- air-relative velocity: V_a = V - Omega x r  (atmosphere rotates with the earth)
+    vax = vx + omega * yy
+    vay = vy - omega * x
+    vaz = vz
+    v_n = n0 * vax + n1 * vay + n2 * vaz
+    v_e = e0 * vax + e1 * vay
+    v_d = d0 * vax + d1 * vay + d2 * vaz
+
+    # --- attitude: C_body_from_eci from the quaternion
+    c11, c12, c13, c21, c22, c23, c31, c32, c33 = C_from_quat((q0, q1, q2, q3))
+
+    ua = c11 * vax + c12 * vay + c13 * vaz
+    va = c21 * vax + c22 * vay + c23 * vaz
+    wa = c31 * vax + c32 * vay + c33 * vaz
+    v_air = sqrt(ua * ua + va * va + wa * wa)
+    alpha = atan2(wa, ua)                          # Eq. 3.70
+    sb = va / v_air
+    beta = asin(sb)                                # Eq. 3.71
+    cb = sqrt(1.0 - sb * sb)
+
+    # --- atmosphere, aerodynamics (body axes)
+    rho, a_snd = glider_atmosphere(prm[P_ATM], alt_ft)
+    qbar = 0.5 * rho * v_air * v_air
+    mach = v_air / a_snd
+    mach_floor = prm[P_MACH_FLOOR]
+    m_eff = mach if mach > mach_floor else mach_floor
+    cz = (prm[P_CZ0] - (prm[P_CZ1] + prm[P_CZ1M] / m_eff) * alpha
+          - (prm[P_CZ2] + prm[P_CZ2M] / m_eff) * alpha * fabs(alpha))
+    qs = qbar * prm[P_AERO_SCALE]
+    cx = prm[P_CX]
+    fx = qs * cx
+    fz = qs * cz
+
+    # --- translational acceleration in ECI: aero (C^T f) + gravity
+    gravity = prm[P_GRAVITY]
+    if gravity == GRAVITY_CONSTANT:
+        gk = prm[P_G_CONST] / r_ft
+    elif gravity == GRAVITY_NONE:
+        gk = 0.0
+    else:
+        gk = prm[P_MU] / (r2 * r_ft)
+    ax = c11 * fx + c31 * fz - gk * x
+    ay = c12 * fx + c32 * fz - gk * yy
+    az = c13 * fx + c33 * fz - gk * z
+
+    # --- Euler angles of C_body_from_ned = C_body_from_eci C_ned_from_eci^T
+    l11 = c11 * n0 + c12 * n1 + c13 * n2
+    l12 = c11 * e0 + c12 * e1
+    l13 = c11 * d0 + c12 * d1 + c13 * d2
+    l21 = c21 * n0 + c22 * n1 + c23 * n2
+    l22 = c21 * e0 + c22 * e1
+    l23 = c21 * d0 + c22 * d1 + c23 * d2
+    l31 = c31 * n0 + c32 * n1 + c33 * n2
+    l32 = c31 * e0 + c32 * e1
+    l33 = c31 * d0 + c32 * d1 + c33 * d2
+    s_theta = -l13
+    if s_theta > 1.0:
+        s_theta = 1.0
+    elif s_theta < -1.0:
+        s_theta = -1.0
+    theta = asin(s_theta)
+    phi = atan2(l23, l33)
+    c_theta = sqrt(1.0 - s_theta * s_theta)
+
+    # --- rotation of NED relative to inertial, in NED axes (complete transport rate):
+    # [(lon_dot + Omega) cos lat, -lat_dot, -(lon_dot + Omega) sin lat]
+    w_n = v_e / r_ft + omega * clat
+    w_e = -v_n / r_ft
+    w_d = -(v_e * slat / (r_ft * clat)) - omega * slat
+    pp = p - (l11 * w_n + l12 * w_e + l13 * w_d)       # w_B/ES (Eq. 3.54)
+    qp = q - (l21 * w_n + l22 * w_e + l23 * w_d)
+    rp = r - (l31 * w_n + l32 * w_e + l33 * w_d)
+    s_phi = l23 / c_theta if c_theta > 0.0 else 0.0
+    c_phi = l33 / c_theta if c_theta > 0.0 else 1.0
+    phi_dot = pp + (qp * s_phi + rp * c_phi) * s_theta / c_theta   # Eq. 3.55
+
+    # --- body-frame rate of V_a (step 8): complete form C (a - Omega x V) - w x V_a,B
+    if prm[P_DROP_VER_DOT] != 0.0:
+        # inertial-velocity body rates (Eq. 3.37) ...
+        ub = c11 * vx + c12 * vy + c13 * vz
+        vb = c21 * vx + c22 * vy + c23 * vz
+        wb = c31 * vx + c32 * vy + c33 * vz
+        ud = c11 * ax + c12 * ay + c13 * az - (q * wb - r * vb)
+        vd = c21 * ax + c22 * ay + c23 * az - (r * ub - p * wb)
+        wd = c31 * ax + c32 * ay + c33 * az - (p * vb - q * ub)
+        if prm[P_DROP_TRANSPORT] == 0.0:
+            # ... plus w_B/ES x (L V_er), V_er in body axes = V_B - V_a,B (S1)
+            erx, ery, erz = ub - ua, vb - va, wb - wa
+            ud += qp * erz - rp * ery
+            vd += rp * erx - pp * erz
+            wd += pp * ery - qp * erx
+    else:
+        bx = ax + omega * vy
+        by = ay - omega * vx
+        ud = c11 * bx + c12 * by + c13 * az - (q * wa - r * va)
+        vd = c21 * bx + c22 * by + c23 * az - (r * ua - p * wa)
+        wd = c31 * bx + c32 * by + c33 * az - (p * va - q * ua)
+    ca = cos(alpha)
+    sa = sin(alpha)
+    beta_dot = (-ud * ca * sb + vd * cb - wd * sa * sb) / v_air       # Eq. 3.74
+    alpha_dot = (wd * ca - ud * sa) / (v_air * cb)                    # Eq. 3.75 / cos(beta)
+
+    # --- ideal controller (Eq. 4.39) and the rotational equations (Eq. 3.38)
+    k_ang = prm[P_K_ANG]
+    k_rate = prm[P_K_RATE]
+    dphi = fmod(phi - phi_c + pi, _TWO_PI)
+    if dphi < 0.0:
+        dphi += _TWO_PI
+    dphi -= pi
+    p_dot = prm[P_GX] * q * r + k_ang * dphi + k_rate * phi_dot
+    q_dot = prm[P_GY] * r * p + k_ang * (alpha - alpha_c) + k_rate * alpha_dot
+    r_dot = prm[P_GZ] * p * q - k_ang * (beta - beta_c) - k_rate * beta_dot
+
+    # --- quaternion kinematics for C_body_from_eci with inertial body rates
+    q0_dot, q1_dot, q2_dot, q3_dot = quat_rates(q0, q1, q2, q3, p, q, r)
+
+    heat_rate = prm[P_HEAT_K] * sqrt(rho) * v_air * v_air * v_air   # Q = K sqrt(rho/R_N) V^3
+
+    rates = (vx, vy, vz, ax, ay, az, q0_dot, q1_dot, q2_dot, q3_dot,
+             p_dot, q_dot, r_dot, heat_rate)
+    aux = (alt_ft, r_ft, rxy, slat, clat, slon, clon, v_n, v_e, v_d, v_air, alpha, beta, phi,
+           theta, alpha_dot, beta_dot, phi_dot, rho, a_snd, mach, qbar, cx, cz, fx, fz,
+           l11, l12, l13, l21, l22, l23, l31, l32, l33)
+    return rates, aux
+
+
+def make_derivative(model: ModelOptions, vehicle: GliderVehicle, controller: Controller):
+    """Return f(t_s, y, cmd, out=None) -> dy/dt for the glider on a spherical earth.
+
+    cmd = (alpha_c_rad, beta_c_rad, phi_c_rad), held constant within a step. If `out` is a
+    dict it is filled with the derived quantities of this evaluation (slow path, for outputs).
+    """
+    prm = production_params(model, vehicle, controller)
+    omega = model.omega_rad_s
+    sqrt, atan2, asin = math.sqrt, math.atan2, math.asin
 
     def f(t, y, cmd, out=None):
-        x, yy, z, vx, vy, vz, q0, q1, q2, q3, p, q, r, _heat = y
-        alpha_c, beta_c, phi_c = cmd
-
-        # --- position: geocentric latitude, inertial longitude, local NED rows in ECI
-        rxy2 = x * x + yy * yy
-        rxy = sqrt(rxy2)
-        r2 = rxy2 + z * z
-        r_ft = sqrt(r2)
-        alt_ft = r_ft - r0_ft
-        slat = z / r_ft
-        clat = rxy / r_ft
-        if rxy > 0.0:
-            clon = x / rxy
-            slon = yy / rxy
-        else:
-            clon, slon = 1.0, 0.0
-        n0, n1, n2 = -slat * clon, -slat * slon, clat
-        e0, e1 = -slon, clon
-        d0, d1, d2 = -clat * clon, -clat * slon, -slat
-
-        # --- air-relative velocity: V_a = V - Omega x r  (atmosphere rotates with the earth)
-        vax = vx + omega * yy
-        vay = vy - omega * x
-        vaz = vz
-        v_n = n0 * vax + n1 * vay + n2 * vaz
-        v_e = e0 * vax + e1 * vay
-        v_d = d0 * vax + d1 * vay + d2 * vaz
-
-        # --- attitude: C_body_from_eci from the quaternion
-        c11 = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
-        c12 = 2.0 * (q1 * q2 + q0 * q3)
-        c13 = 2.0 * (q1 * q3 - q0 * q2)
-        c21 = 2.0 * (q1 * q2 - q0 * q3)
-        c22 = q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3
-        c23 = 2.0 * (q2 * q3 + q0 * q1)
-        c31 = 2.0 * (q1 * q3 + q0 * q2)
-        c32 = 2.0 * (q2 * q3 - q0 * q1)
-        c33 = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
-
-        ua = c11 * vax + c12 * vay + c13 * vaz
-        va = c21 * vax + c22 * vay + c23 * vaz
-        wa = c31 * vax + c32 * vay + c33 * vaz
-        v_air = sqrt(ua * ua + va * va + wa * wa)
-        alpha = atan2(wa, ua)                          # Eq. 3.70
-        sb = va / v_air
-        beta = asin(sb)                                # Eq. 3.71
-        cb = sqrt(1.0 - sb * sb)
-
-        # --- atmosphere, aerodynamics (body axes)
-        rho, a_snd = rho_and_sound(alt_ft)
-        qbar = 0.5 * rho * v_air * v_air
-        mach = v_air / a_snd
-        m_eff = mach if mach > mach_floor else mach_floor
-        cz = cz0 - (cz1 + cz1m / m_eff) * alpha - (cz2 + cz2m / m_eff) * alpha * fabs(alpha)
-        qs = qbar * aero_scale
-        fx = qs * cx
-        fz = qs * cz
-
-        # --- translational acceleration in ECI: aero (C^T f) + gravity
-        if constant_g:
-            gk = g_const / r_ft
-        elif no_gravity:
-            gk = 0.0
-        else:
-            gk = mu / (r2 * r_ft)
-        ax = c11 * fx + c31 * fz - gk * x
-        ay = c12 * fx + c32 * fz - gk * yy
-        az = c13 * fx + c33 * fz - gk * z
-
-        # --- Euler angles of C_body_from_ned = C_body_from_eci C_ned_from_eci^T
-        l11 = c11 * n0 + c12 * n1 + c13 * n2
-        l12 = c11 * e0 + c12 * e1
-        l13 = c11 * d0 + c12 * d1 + c13 * d2
-        l21 = c21 * n0 + c22 * n1 + c23 * n2
-        l22 = c21 * e0 + c22 * e1
-        l23 = c21 * d0 + c22 * d1 + c23 * d2
-        l31 = c31 * n0 + c32 * n1 + c33 * n2
-        l32 = c31 * e0 + c32 * e1
-        l33 = c31 * d0 + c32 * d1 + c33 * d2
-        s_theta = -l13
-        if s_theta > 1.0:
-            s_theta = 1.0
-        elif s_theta < -1.0:
-            s_theta = -1.0
-        theta = asin(s_theta)
-        phi = atan2(l23, l33)
-        c_theta = sqrt(1.0 - s_theta * s_theta)
-
-        # --- rotation of NED relative to inertial, in NED axes (complete transport rate):
-        # [(lon_dot + Omega) cos lat, -lat_dot, -(lon_dot + Omega) sin lat]
-        w_n = v_e / r_ft + omega * clat
-        w_e = -v_n / r_ft
-        w_d = -(v_e * slat / (r_ft * clat)) - omega * slat
-        pp = p - (l11 * w_n + l12 * w_e + l13 * w_d)       # w_B/ES (Eq. 3.54)
-        qp = q - (l21 * w_n + l22 * w_e + l23 * w_d)
-        rp = r - (l31 * w_n + l32 * w_e + l33 * w_d)
-        s_phi = l23 / c_theta if c_theta > 0.0 else 0.0
-        c_phi = l33 / c_theta if c_theta > 0.0 else 1.0
-        phi_dot = pp + (qp * s_phi + rp * c_phi) * s_theta / c_theta   # Eq. 3.55
-
-        # --- body-frame rate of V_a (step 8): complete form C (a - Omega x V) - w x V_a,B
-        if drop_ver_dot:
-            # inertial-velocity body rates (Eq. 3.37) ...
-            ub = c11 * vx + c12 * vy + c13 * vz
-            vb = c21 * vx + c22 * vy + c23 * vz
-            wb = c31 * vx + c32 * vy + c33 * vz
-            ud = c11 * ax + c12 * ay + c13 * az - (q * wb - r * vb)
-            vd = c21 * ax + c22 * ay + c23 * az - (r * ub - p * wb)
-            wd = c31 * ax + c32 * ay + c33 * az - (p * vb - q * ub)
-            if not drop_transport:
-                # ... plus w_B/ES x (L V_er), V_er in body axes = V_B - V_a,B (S1)
-                erx, ery, erz = ub - ua, vb - va, wb - wa
-                ud += qp * erz - rp * ery
-                vd += rp * erx - pp * erz
-                wd += pp * ery - qp * erx
-        else:
-            bx = ax + omega * vy
-            by = ay - omega * vx
-            ud = c11 * bx + c12 * by + c13 * az - (q * wa - r * va)
-            vd = c21 * bx + c22 * by + c23 * az - (r * ua - p * wa)
-            wd = c31 * bx + c32 * by + c33 * az - (p * va - q * ua)
-        ca = cos(alpha)
-        sa = sin(alpha)
-        beta_dot = (-ud * ca * sb + vd * cb - wd * sa * sb) / v_air       # Eq. 3.74
-        alpha_dot = (wd * ca - ud * sa) / (v_air * cb)                    # Eq. 3.75 / cos(beta)
-
-        # --- ideal controller (Eq. 4.39) and the rotational equations (Eq. 3.38)
-        dphi = fmod(phi - phi_c + pi, _TWO_PI)
-        if dphi < 0.0:
-            dphi += _TWO_PI
-        dphi -= pi
-        p_dot = gx_i * q * r + k_ang * dphi + k_rate * phi_dot
-        q_dot = gy_i * r * p + k_ang * (alpha - alpha_c) + k_rate * alpha_dot
-        r_dot = gz_i * p * q - k_ang * (beta - beta_c) - k_rate * beta_dot
-
-        # --- quaternion kinematics for C_body_from_eci with inertial body rates
-        q0_dot = -0.5 * (p * q1 + q * q2 + r * q3)
-        q1_dot = 0.5 * (p * q0 + r * q2 - q * q3)
-        q2_dot = 0.5 * (q * q0 - r * q1 + p * q3)
-        q3_dot = 0.5 * (r * q0 + q * q1 - p * q2)
-
-        heat_rate = heat_k * sqrt(rho) * v_air * v_air * v_air   # Q = K sqrt(rho/R_N) V^3
-
+        rates, aux = production_terms(t, y, cmd, prm)
         if out is not None:
+            (alt_ft, r_ft, rxy, slat, clat, slon, clon, v_n, v_e, v_d, v_air, alpha, beta, phi,
+             theta, alpha_dot, beta_dot, phi_dot, rho, a_snd, mach, qbar, cx, cz, fx, fz,
+             l11, l12, l13, l21, l22, l23, l31, l32, l33) = aux
+            vx, vy, vz = y[3], y[4], y[5]
+            p, q, r = y[10], y[11], y[12]
             lon_ecef = atan2(slon, clon) - omega * t
             v_rel_h = sqrt(v_n * v_n + v_e * v_e)
             v_rel = sqrt(v_rel_h * v_rel_h + v_d * v_d)
             out.update(
-                t_s=t, alt_ft=alt_ft, r_ft=r_ft, lat_rad=math.atan2(z, rxy), lon_rad=lon_ecef,
+                t_s=t, alt_ft=alt_ft, r_ft=r_ft, lat_rad=math.atan2(y[2], rxy), lon_rad=lon_ecef,
                 v_n_ft_s=v_n, v_e_ft_s=v_e, v_d_ft_s=v_d, v_rel_ft_s=v_rel, v_air_ft_s=v_air,
                 v_inertial_ft_s=sqrt(vx * vx + vy * vy + vz * vz),
                 gamma_rad=asin(-v_d / v_rel) if v_rel > 0.0 else 0.0,
@@ -259,11 +320,10 @@ def make_derivative(model: ModelOptions, vehicle: GliderVehicle, controller: Con
                 q_rel_rad_s=q - (l21 * omega * clat - l23 * omega * slat),
                 r_rel_rad_s=r - (l31 * omega * clat - l33 * omega * slat),
                 rho_slug_ft3=rho, a_ft_s=a_snd, mach=mach, qbar_psf=qbar,
-                heat_btu_ft2_s=heat_rate, cx=cx, cy=0.0, cz=cz,
+                heat_btu_ft2_s=rates[13], cx=cx, cy=0.0, cz=cz,
                 C_body_from_ned=(l11, l12, l13, l21, l22, l23, l31, l32, l33),
                 body_force_per_mass_ft_s2=(fx, 0.0, fz),
             )
-        return (vx, vy, vz, ax, ay, az, q0_dot, q1_dot, q2_dot, q3_dot,
-                p_dot, q_dot, r_dot, heat_rate)
+        return rates
 
     return f

@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 
 from sim_server.dynamics import frames
+from sim_server.dynamics.frames import C_from_quat, ned_rows_eci, quat_rates
 from sim_server.planet import us76 as _us76
 from sim_server.planet import wgs84
 from sim_server.planet import wind as _wind
@@ -177,14 +178,8 @@ def make_derivative(model: ModelOptions, vehicle: GenericVehicle, controller=Non
             alt = r_c - a_ft
             slat = z / r_c
             clat = rxy / r_c
-        if rxy > 0.0:
-            clon = x / rxy                 # inertial longitude: NED depends on it only
-            slon = yy / rxy
-        else:
-            clon, slon = 1.0, 0.0
-        n0, n1, n2 = -slat * clon, -slat * slon, clat
-        e0, e1 = -slon, clon
-        d0, d1, d2 = -clat * clon, -clat * slon, -slat
+        # (the inertial longitude: NED depends on it only)
+        clon, slon, n0, n1, n2, e0, e1, d0, d1, d2 = ned_rows_eci(x, yy, rxy, slat, clat)
 
         # --- velocity relative to the Earth (ECI components), and the wind
         vrx = vx + omega * yy
@@ -205,15 +200,7 @@ def make_derivative(model: ModelOptions, vehicle: GenericVehicle, controller=Non
             vaz = vrz - (n2 * wn + d2 * wd)
 
         # --- attitude: C_body_from_eci from the quaternion
-        c11 = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
-        c12 = 2.0 * (q1 * q2 + q0 * q3)
-        c13 = 2.0 * (q1 * q3 - q0 * q2)
-        c21 = 2.0 * (q1 * q2 - q0 * q3)
-        c22 = q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3
-        c23 = 2.0 * (q2 * q3 + q0 * q1)
-        c31 = 2.0 * (q1 * q3 + q0 * q2)
-        c32 = 2.0 * (q2 * q3 - q0 * q1)
-        c33 = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
+        c11, c12, c13, c21, c22, c23, c31, c32, c33 = C_from_quat((q0, q1, q2, q3))
         ua = c11 * vax + c12 * vay + c13 * vaz
         va = c21 * vax + c22 * vay + c23 * vaz
         wa = c31 * vax + c32 * vay + c33 * vaz
@@ -272,10 +259,7 @@ def make_derivative(model: ModelOptions, vehicle: GenericVehicle, controller=Non
         r_dot = i31 * tx + i32 * ty + i33 * tz
 
         # --- quaternion kinematics for C_body_from_eci with inertial body rates
-        q0_dot = -0.5 * (p * q1 + q * q2 + r * q3)
-        q1_dot = 0.5 * (p * q0 + r * q2 - q * q3)
-        q2_dot = 0.5 * (q * q0 - r * q1 + p * q3)
-        q3_dot = 0.5 * (r * q0 + q * q1 - p * q2)
+        q0_dot, q1_dot, q2_dot, q3_dot = quat_rates(q0, q1, q2, q3, p, q, r)
 
         if out is not None:
             _fill_outputs(out, t, y, (alt, slat, clat, clon, slon, vrx, vry, vrz),

@@ -62,7 +62,6 @@ identical to ``us76``. Same clamp below -5 km.
 Pure functions, scalar floats, ``math`` only (docs/design.md 1).
 """
 
-import bisect
 import math
 
 # --- Unit conversions (exact definitions) ---------------------------------------------
@@ -314,6 +313,15 @@ def _si_to_english(t_k, p_pa, rho_kg_m3, a_m_s):
             a_m_s / FT_M)
 
 
+def _node_below(z_m):
+    """The last node at or below z_m (bisect_right - 1, as a loop the compiled kernel shares)."""
+    i = 0
+    n = len(_UP_Z_M)
+    while i < n and _UP_Z_M[i] <= z_m:
+        i += 1
+    return i - 1
+
+
 def us76(alt_ft):
     """U.S. Standard Atmosphere 1976 at geometric altitude ``alt_ft``.
 
@@ -363,7 +371,7 @@ def us76(alt_ft):
             t_k = tm_k * r
         return _si_to_english(t_k, p_pa, rho, a_m_s)
     if z_m <= _Z1000_M:
-        i = bisect.bisect_right(_UP_Z_M, z_m) - 1
+        i = _node_below(z_m)
         if i >= len(_UP_Z_M) - 1:
             i = len(_UP_Z_M) - 2
         lnp = _UP_LNP[i]

@@ -55,7 +55,11 @@ class SessionWriter:
             "steps_per_frame": sim.steps_per_frame, "state_every_frames": every,
             "snapshot_every_frames": w.snapshot_every_frames,
             "start_wall_time_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(),
-            "parent": parent, **(extra or {}),
+            "parent": parent,
+            # which kernel stepped it (docs/kernel.md); files without these came from python
+            "kernel": getattr(sim, "kernel", "python"),
+            "numba_version": _numba_version() if getattr(sim, "kernel", "") == "numba" else None,
+            **(extra or {}),
         })
         w.write_state(sim)
         w.flush()
@@ -132,3 +136,8 @@ class SessionWriter:
                     **_plain(summary or {})})
         self.flush()
         self._fh.close()
+
+
+def _numba_version() -> str | None:
+    from sim_server import kernel
+    return kernel.numba_version()
