@@ -116,6 +116,25 @@ def adi_frame():
     return ring, ticks, aircraft, tape
 
 
+FILL_STEP = 10.0             # display units between the fill's chords (each as wide)
+
+
+def _ball_fill(y0: float, bank_deg: float):
+    """The ball's sky and ground as chords of the instrument, FILL_STEP apart and as wide
+    (drawn as lines a little thicker than FILL_STEP, so they tile), the sky's above the horizon line at y0 and
+    the ground's below it, turned with the bank: (sky, ground) segment arrays."""
+    c = y0 + FILL_STEP * (np.arange(-30, 30) + 0.5)
+    c = c[np.abs(c) < RADIUS]
+    seg = np.stack([np.column_stack([np.full_like(c, -300.0), c]),
+                    np.column_stack([np.full_like(c, 300.0), c])], axis=1)
+    seg = _rot_screen(seg, bank_deg) if len(seg) else np.zeros((0, 2, 2))
+    # chords end FILL_STEP/2 inside the ring: the lines' round caps reach it
+    clipped = _clip_segment_to_circle(seg[:, 0], seg[:, 1], RADIUS - 0.5 * FILL_STEP) \
+        if len(seg) else seg
+    ok = ~np.isnan(clipped).any(axis=(1, 2)) if len(seg) else np.zeros(0, bool)
+    return clipped[ok & (c < y0)], clipped[ok & (c > y0)]
+
+
 def adi_dynamic(pitch_deg: float, bank_deg: float, heading_deg: float):
     """Moving parts: horizon, pitch ladder (with labels), bank pointer, heading tape."""
     # horizon: a long line through the pitch-shifted centre, clipped to the instrument
@@ -155,7 +174,10 @@ def adi_dynamic(pitch_deg: float, bank_deg: float, heading_deg: float):
         if big:
             tape_pts.append([x, TAPE_Y - 3])
             tape_txt.append(f"{int(round(mark)) % 360:03d}")
+    sky, ground = _ball_fill(y0, bank_deg)
     return {
+        "sky": sky,
+        "ground": ground,
         "horizon": horizon,
         "ladder": ladder,
         "ladder_labels": (lab[keep] if len(lab) else lab, [t for t, k in zip(lab_txt, keep) if k]),

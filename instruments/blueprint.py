@@ -16,12 +16,15 @@ HV_AXES = "hv/axes"                  # static
 HV_FLOWN = "hv/flown"                # one segment per display tick; shown from the start on
 HV_CURRENT = "hv/current"
 HV_PREDICTED = "hv/predicted"
+HV_ADMISSIBLE = "hv/admissible"      # static: the shaded corridor (an image)
 HV_FT_S_PER_UNIT = 1000.0
-HV_FT_PER_UNIT = 12_500.0
+HV_FT_PER_UNIT = 25_000.0            # the plot about as high as wide
 
 # range display (map view, lat/lon)
 MAP = "map"
 MAP_GRATICULE = "map/graticule"      # static
+MAP_COASTLINES = "map/coastlines"    # static: Natural Earth 1:110m (instruments/data)
+MAP_LABELS = "map/labels"            # static: degrees of the graticule near the start
 MAP_START = "map/start"              # static
 MAP_TRACK = "map/track"              # one segment per display tick; shown from the start on
 MAP_CURRENT = "map/current"
@@ -41,6 +44,8 @@ ATT_VELOCITY = "attitude/velocity"
 ADI = "adi"
 ADI_FRAME = "adi/frame"              # static (+ /ticks, /aircraft, /tape)
 ADI_HORIZON = "adi/horizon"
+ADI_SKY = "adi/sky"                  # the ball's fill: chords of the instrument
+ADI_GROUND = "adi/ground"
 ADI_LADDER = "adi/ladder"
 ADI_LADDER_LABELS = "adi/ladder_labels"
 ADI_BANK_POINTER = "adi/bank_pointer"
@@ -93,8 +98,8 @@ def _whole_run():
 
 def blueprint() -> rrb.Blueprint:
     hv = rrb.Spatial2DView(origin=HV, name=TITLE_HV,
-                           visual_bounds=rrb.VisualBounds2D(x_range=[-3.0, 28.5],
-                                                            y_range=[-37.0, 2.5]),
+                           visual_bounds=rrb.VisualBounds2D(x_range=[-3.0, 29.0],
+                                                            y_range=[-20.0, 12.0]),
                            overrides={"/" + HV_FLOWN: _always_from_start()})
     mp = rrb.MapView(origin=MAP, name=TITLE_MAP, zoom=2.0,
                      overrides={"/" + MAP_TRACK: _always_from_start()})
@@ -133,6 +138,8 @@ AV_MARKERS = "av/markers"            # staging / perigee-radius points, at their
 # ground track (map view, lat/lon)
 GT = "groundtrack"
 GT_GRATICULE = "groundtrack/graticule"    # static
+GT_COASTLINES = "groundtrack/coastlines"  # static
+GT_LABELS = "groundtrack/labels"          # static
 GT_SITE = "groundtrack/site"              # static
 GT_TRACK = "groundtrack/track"            # one segment per display tick
 GT_CURRENT = "groundtrack/current"

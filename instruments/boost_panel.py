@@ -23,7 +23,7 @@ import time
 
 from instruments import blueprint as bp
 from instruments import boost_views as bv
-from instruments import groundtrack, live_rate
+from instruments import groundtrack, live_rate, views
 from instruments.panel import tick_index
 from sim_server.boost import orbital
 
@@ -54,6 +54,7 @@ class BoostPanel:
         self.counts = {"states": 0, "series": 0, "displays": 0, "predictions": 0, "events": 0,
                        "markers": 0}
         self.rate = live_rate.LiveRate()
+        self.clock = views.ClockSlips()
         self.live_times: list[float] = []
         self.live_rows: list[dict] = []
         self.deadband = live_rate.Deadband()
@@ -94,6 +95,8 @@ class BoostPanel:
     def on_events(self, events) -> None:
         import rerun as rr
         for e in events:
+            if self.clock.note(e):
+                continue
             kind = e.get("kind", "")
             rr.set_time(bp.TIMELINE, duration=float(e.get("t_s", 0.0)))
             bv.log_event(e)
@@ -146,7 +149,7 @@ class BoostPanel:
         sc = self.scenario
         vgo = s.get("vgo_ft_s")
         lines = [
-            f"**t** {s['t_s']:,.1f} s &nbsp; **phase** {s.get('phase', '?')} &nbsp; **stage** "
+            f"**sim t** {s['t_s']:,.1f} s &nbsp; **phase** {s.get('phase', '?')} &nbsp; **stage** "
             f"{s.get('stage', '?')} &nbsp; **guidance** {s.get('guidance_mode', '?')}",
             f"**h** {s['alt_ft']:,.0f} ft &nbsp; **V** {s['v_inertial_ft_s']:,.0f} ft/s inertial, "
             f"{s['v_rel_ft_s']:,.0f} rel &nbsp; **gamma** {s['gamma_deg']:+.2f} deg",
@@ -180,6 +183,9 @@ class BoostPanel:
             else:
                 lines.append(f"**coast** orbit clears the earth (period "
                              f"{tr.period_s / 60.0:,.1f} min)")
+        clock = self.clock.summary()
+        if clock:
+            lines.append(clock)
         return "\n\n".join(lines)
 
     # ----- states ------------------------------------------------------------------------

@@ -133,10 +133,9 @@ def log_static(geom: AVGeometry, lat0_deg: float, lon0_deg: float, site: str) ->
            static=True)
     rr.log(f"{bp.AV_AXES}/labels", rr.Points2D(tick_pts, labels=tick_txt, radii=0.01,
                                                colors=[C_AXES]), static=True)
-    # ground track: a whole-world graticule (offline there are no tiles; an orbit's track
+    # ground track: a whole-world graticule and coastlines (offline there are no tiles; an orbit's track
     # spans every longitude, and the view is zoomed out to show it) and the launch site
-    rr.log(bp.GT_GRATICULE, rr.GeoLineStrings(lat_lon=geo.graticule(), radii=ui(0.6),
-                                              colors=[(110, 110, 110)]), static=True)
+    views.log_earth(bp.GT_GRATICULE, bp.GT_COASTLINES, bp.GT_LABELS, lat0_deg, lon0_deg)
     rr.log(bp.GT_SITE, rr.GeoPoints(lat_lon=[[lat0_deg, lon0_deg]], radii=ui(6.0),
                                     colors=[(0, 200, 0)]), static=True)
     # attitude and ADI: the glider's views with a rocket

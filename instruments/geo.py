@@ -98,3 +98,53 @@ def graticule(lat_step=10.0, lon_step=10.0, lat_limit=80.0, samples=73):
     for lo in np.arange(-180.0, 180.0, lon_step):
         lines.append(np.column_stack([lats, np.full_like(lats, lo)]))
     return lines
+
+
+def coastlines() -> list[np.ndarray]:
+    """The world's coastlines, [lat, lon] degrees per polyline: Natural Earth 1:110m land
+    (public domain) as converted by instruments/data/make_coastlines.py."""
+    import json
+    import os
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "coastlines_110m.json")
+    with open(path) as fh:
+        lines = json.load(fh)["lines"]
+    return [np.asarray(line, float) / 100.0 for line in lines]
+
+
+# seven-segment strokes of the map's degree labels (a map view draws no text): segment ends in
+# a 1 x 2 cell, x right, y up; the segments a-g of a seven-segment display
+_SEG = {"a": ((0, 2), (1, 2)), "b": ((1, 2), (1, 1)), "c": ((1, 1), (1, 0)),
+        "d": ((0, 0), (1, 0)), "e": ((0, 0), (0, 1)), "f": ((0, 1), (0, 2)),
+        "g": ((0, 1), (1, 1))}
+_DIGIT = {"0": "abcdef", "1": "bc", "2": "abged", "3": "abgcd", "4": "fgbc", "5": "afgcd",
+          "6": "afgedc", "7": "abc", "8": "abcdefg", "9": "abcdfg", "-": "g"}
+
+
+def degree_label(text: str, lat: float, lon: float, height_deg: float) -> list[np.ndarray]:
+    """Strokes ([lat, lon] polylines) that write `text` (digits and '-') with its lower left
+    corner at (lat, lon), characters height_deg high."""
+    w = 0.5 * height_deg
+    out = []
+    for i, ch in enumerate(text):
+        x0 = lon + i * 1.6 * w
+        for seg in _DIGIT.get(ch, ""):
+            (xa, ya), (xb, yb) = _SEG[seg]
+            out.append(np.array([[lat + ya * w, x0 + xa * w], [lat + yb * w, x0 + xb * w]]))
+    return out
+
+
+def degree_labels(lat0: float, lon0: float, step: float = 10.0, span: float = 90.0,
+                  height_deg: float = 3.0) -> list[np.ndarray]:
+    """Labels of the parallels along the meridian nearest lon0 and of the meridians along the
+    parallel nearest lat0, within `span` degrees, at `step` (the graticule's lines)."""
+    lon_m = step * round(lon0 / step)
+    lat_p = step * round(lat0 / step)
+    out = []
+    for la in np.arange(-80.0, 80.0 + 1e-9, step):
+        if abs(la - lat0) <= span and la != lat_p:
+            out += degree_label(f"{la:.0f}", la + 0.4, lon_m + 0.6, height_deg)
+    for lo in np.arange(-180.0, 180.0, step):
+        d = (lo - lon0 + 180.0) % 360.0 - 180.0
+        if abs(d) <= 1.5 * span:
+            out += degree_label(f"{lo:.0f}", lat_p + 0.6, lo + 0.6, height_deg)
+    return out

@@ -64,6 +64,7 @@ class Panel:
         self.worker = prediction.Worker(scenario, cfg) if predict == "worker" else None
         self.counts = {"states": 0, "series": 0, "displays": 0, "predictions": 0, "events": 0}
         self.rate = live_rate.LiveRate()
+        self.clock = views.ClockSlips()
         self.live_rows: list[dict] = []
         self.deadband = live_rate.Deadband()
         self.newest: dict | None = None
@@ -78,6 +79,8 @@ class Panel:
     # ----- events ------------------------------------------------------------------------
     def on_events(self, events) -> None:
         for e in events:
+            if self.clock.note(e):
+                continue
             kind = e.get("kind", "")
             if kind in ("reset", "restored"):
                 self.events_seen.clear()
@@ -96,7 +99,7 @@ class Panel:
                      * self.model.radius_ft / NMI_FT)
 
     def _readout(self, s: dict) -> str:
-        lines = [f"**t** {s['t_s']:,.1f} s &nbsp; **h** {s['alt_ft']:,.0f} ft &nbsp; "
+        lines = [f"**sim t** {s['t_s']:,.1f} s &nbsp; **h** {s['alt_ft']:,.0f} ft &nbsp; "
                  f"**V** {s['v_rel_ft_s']:,.0f} ft/s &nbsp; **gamma** {s['gamma_deg']:+.2f} deg",
                  f"**range flown** {s['range_nmi']:,.0f} n.mi. &nbsp; **to go** " +
                  (f"{self._range_to_go(s):,.0f} n.mi." if self.landing else "(no prediction yet)"),
@@ -111,6 +114,9 @@ class Panel:
             lines.append(f"**footprint** max bank {fp.max_bank_deg:.0f} deg, max cross range "
                          f"R {fp.cross_range_nmi[fp.max_right]:,.0f} / L "
                          f"{-fp.cross_range_nmi[fp.max_left]:,.0f} n.mi.")
+        clock = self.clock.summary()
+        if clock:
+            lines.append(clock)
         return "\n\n".join(lines)
 
     def _display(self, s: dict) -> None:

@@ -13,11 +13,15 @@ import rerun as rr
 from instruments import attitude, geo, live_rate
 from instruments import blueprint as bp
 
-C_FLOWN = (220, 0, 140)         # visible on the light and the dark theme
+C_FLOWN = (230, 170, 0)         # amber: no corridor line is; reads on the light and dark themes
 C_CURRENT = (255, 60, 60)
-C_PRED = (255, 150, 0)
+C_PRED = (255, 150, 0)          # maps: orange reads on the tiles and offline alike
+C_PRED_HV = (0, 165, 165)       # h-V: teal dots, apart from the red-orange heating line
+C_ADMISSIBLE = (125, 195, 135)  # the shaded corridor: a mid green under the lines
 C_ADI_LINE = (140, 140, 140)
 C_ADI_TEXT = (235, 130, 0)
+C_ADI_SKY = (70, 130, 200)      # the ball's sky and ground, as on a real ADI
+C_ADI_GROUND = (140, 95, 50)
 CORRIDOR_STYLE = {      # name -> (colour, width)
     "glide_clmax": ((80, 160, 255), 1.6),
     "glide_alpha": ((0, 220, 255), 1.6),
@@ -30,6 +34,12 @@ CORRIDOR_STYLE = {      # name -> (colour, width)
     "recovery": ((90, 220, 90), 1.6),
 }
 HV_TOP_FT = 450_000.0
+MESH_SCALE = 1.6          # the vehicle in the 3-D view: ~10 units long on the 16-unit grid
+V_ARROW = 8.0             # the relative-velocity arrow, past the nose
+# h-V legend rows below the axis title (plot units: 1,000 ft/s across, 12,500 ft down)
+HV_LEGEND_X0, HV_LEGEND_DX, HV_LEGEND_Y0, HV_LEGEND_DY = 0.0, 14.5, 4.0, 1.3
+HV_SHADE_FT_S, HV_SHADE_FT = 100.0, 2_500.0      # one pixel of the shaded corridor
+LIMIT_LINES = ("heating", "qbar", "load_factor")  # the floor of the corridor
 
 
 def hv_xy(v_ft_s, h_ft):
@@ -65,15 +75,17 @@ def log_static(corridor, lat0_deg: float, lon0_deg: float) -> None:
         rr.log(f"{bp.HV_CORRIDOR}/{name}",
                rr.LineStrips2D(pieces, colors=[col], radii=rr.Radius.ui_points(width)), static=True)
         legend.append((corridor.labels[name], col, width))
-    # legend in the empty top-left corner of the diagram (low speed, high altitude)
-    x0, y0, dy = 1.0, -(HV_TOP_FT - 12_000.0) / bp.HV_FT_PER_UNIT, 1.55
-    legend += [("flown", C_FLOWN, 1.5), ("predicted", C_PRED, 1.5)]
+    log_admissible(corridor)
+    legend.append(("admissible corridor", C_ADMISSIBLE, 4.0))
+    legend += [("flown", C_FLOWN, 2.5), ("predicted (dots)", C_PRED_HV, 2.0)]
+    # the legend below the velocity axis, two columns (inside the plot it hid the upper left)
     for i, (text, col, width) in enumerate(legend):
-        y = y0 + i * dy
-        rr.log(f"{bp.HV_AXES}/legend/{i}", rr.LineStrips2D([[[x0, y], [x0 + 1.6, y]]], colors=[col],
+        text = text.replace(", rotating (E, equator)", ", rotating")
+        x, y = HV_LEGEND_X0 + (i % 2) * HV_LEGEND_DX, HV_LEGEND_Y0 + (i // 2) * HV_LEGEND_DY
+        rr.log(f"{bp.HV_AXES}/legend/{i}", rr.LineStrips2D([[[x, y], [x + 1.2, y]]], colors=[col],
                                                          radii=rr.Radius.ui_points(width)),
                static=True)
-        xt = x0 + 2.0 + 0.21 * len(text)          # labels are drawn centred on their point
+        xt = x + 1.5 + 0.2 * len(text)          # labels are drawn centred on their point
         rr.log(f"{bp.HV_AXES}/legend/{i}/text", rr.Points2D([[xt, y]], labels=[text],
                                                             radii=0.01, colors=[col],
                                                             show_labels=True), static=True)
@@ -84,23 +96,21 @@ def log_static(corridor, lat0_deg: float, lon0_deg: float) -> None:
         x = v / bp.HV_FT_S_PER_UNIT
         ticks.append(np.array([[x, 0.0], [x, 0.5]]))
         if v % 4_000 == 0:
-            tick_pts.append([x, 1.4])
+            tick_pts.append([x, 1.2])
             tick_txt.append(f"{v // 1000}k")
     for h in range(0, int(HV_TOP_FT) + 1, 50_000):
         y = -h / bp.HV_FT_PER_UNIT
         ticks.append(np.array([[0.0, y], [-0.4, y]]))
         tick_pts.append([-1.6, y])
         tick_txt.append(f"{h // 1000}k")
-    tick_pts += [[x_max - 1.5, 2.4], [1.5, y_min - 0.6]]
-    tick_txt += ["V rel, ft/s", "h, ft"]
+    tick_pts += [[x_max / 2.0, 2.4], [5.0, y_min - 1.3]]
+    tick_txt += ["relative velocity V, ft/s", "altitude h, ft"]
     rr.log(f"{bp.HV_AXES}/lines", rr.LineStrips2D(axes + ticks, colors=[(170, 170, 170)],
                                                    radii=rr.Radius.ui_points(0.8)), static=True)
     rr.log(f"{bp.HV_AXES}/labels", rr.Points2D(tick_pts, labels=tick_txt, radii=0.01,
                                                colors=[(170, 170, 170)]), static=True)
     # map: graticule (offline there are no tiles) and the start point
-    rr.log(bp.MAP_GRATICULE, rr.GeoLineStrings(lat_lon=geo.graticule(),
-                                                radii=rr.Radius.ui_points(0.6),
-                                                colors=[(110, 110, 110)]), static=True)
+    log_earth(bp.MAP_GRATICULE, bp.MAP_COASTLINES, bp.MAP_LABELS, lat0_deg, lon0_deg)
     rr.log(bp.MAP_START, rr.GeoPoints(lat_lon=[[lat0_deg, lon0_deg]],
                                       radii=rr.Radius.ui_points(5.0), colors=[(0, 200, 0)]),
            static=True)
@@ -115,6 +125,65 @@ def log_static(corridor, lat0_deg: float, lon0_deg: float) -> None:
                                    colors=[c for _n, _k, c in items]), static=True)
 
 
+def admissible_mask(corridor):
+    """Boolean image (rows from the top of the plot down, columns from V = 0) of the
+    admissible corridor: above every limit line (heating, q, load factor) and below the
+    recovery ceiling, where the ceiling exists (below circular speed)."""
+    ncol = int(round(28_000.0 / HV_SHADE_FT_S))
+    nrow = int(round(HV_TOP_FT / HV_SHADE_FT))
+    v = (np.arange(ncol) + 0.5) * HV_SHADE_FT_S
+    h = HV_TOP_FT - (np.arange(nrow) + 0.5) * HV_SHADE_FT
+    floor = np.zeros(ncol)
+    for name in LIMIT_LINES:
+        if name in corridor.lines:
+            lv, lh = (np.asarray(a, float) for a in corridor.lines[name])
+            ok = ~np.isnan(lh)
+            floor = np.maximum(floor, np.interp(v, lv[ok], lh[ok], left=np.nan, right=np.nan))
+    if "recovery" in corridor.lines:
+        rv, rh = (np.asarray(a, float) for a in corridor.lines["recovery"])
+        ok = ~np.isnan(rh)
+        ceiling = np.interp(v, rv[ok], rh[ok], left=np.nan, right=np.nan)
+    else:
+        ceiling = np.full(ncol, np.nan)
+    with np.errstate(invalid="ignore"):
+        return (h[:, None] > floor[None, :]) & (h[:, None] < ceiling[None, :])
+
+
+def log_admissible(corridor) -> None:
+    """The admissible corridor shaded: a vertical band per column of the mask (scene-unit
+    widths, so the bands tile), drawn under the corridor lines. (An RGBA image's transparent
+    pixels showed black in the web viewer.)"""
+    mask = admissible_mask(corridor)
+    nrow = mask.shape[0]
+    strips = []
+    for j in range(mask.shape[1]):
+        rows = np.flatnonzero(mask[:, j])
+        if rows.size:
+            x = (j + 0.5) * HV_SHADE_FT_S / bp.HV_FT_S_PER_UNIT
+            h_top = HV_TOP_FT - rows[0] * HV_SHADE_FT
+            h_bot = HV_TOP_FT - (rows[-1] + 1) * HV_SHADE_FT
+            strips.append(hv_xy([x * bp.HV_FT_S_PER_UNIT] * 2, [h_top, h_bot]))
+    assert nrow > 0
+    if strips:
+        rr.log(bp.HV_ADMISSIBLE, rr.LineStrips2D(
+            strips, colors=[C_ADMISSIBLE], radii=HV_SHADE_FT_S / bp.HV_FT_S_PER_UNIT,
+            draw_order=-20.0), static=True)
+
+
+def log_earth(graticule: str, coast: str, labels: str, lat0_deg: float, lon0_deg: float) -> None:
+    """What a map shows without tiles (offline): the 10-degree graticule, the coastlines
+    (geo.coastlines) and the degrees of the lines near the start (lat along the start's
+    meridian, lon along its parallel). Online the tiles lie under them."""
+    ui = rr.Radius.ui_points
+    rr.log(graticule, rr.GeoLineStrings(lat_lon=geo.graticule(), radii=ui(0.6),
+                                        colors=[(110, 110, 110)]), static=True)
+    coastlines = [p for line in geo.coastlines() for p in _split_dateline(line)]
+    rr.log(coast, rr.GeoLineStrings(lat_lon=coastlines, radii=ui(1.0), colors=[(70, 160, 220)]),
+           static=True)
+    rr.log(labels, rr.GeoLineStrings(lat_lon=geo.degree_labels(lat0_deg, lon0_deg),
+                                     radii=ui(0.9), colors=[(190, 190, 190)]), static=True)
+
+
 def log_attitude_static(mesh) -> None:
     """The 3-D attitude view's world (NED, horizon grid, north / east arrows, the vehicle's
     mesh (vertices, triangles, colours) in body axes) and the ADI's fixed frame; shared by
@@ -122,11 +191,13 @@ def log_attitude_static(mesh) -> None:
     rr.log(bp.ATT, rr.ViewCoordinates.RIGHT_HAND_Z_DOWN, static=True)
     rr.log(bp.ATT_HORIZON, rr.LineStrips3D(attitude.horizon_grid(), colors=[(90, 120, 90)],
                                            radii=0.02), static=True)
-    rr.log(bp.ATT_NORTH, rr.Arrows3D(vectors=[[6.0, 0, 0], [0, 6.0, 0]], colors=[(255, 255, 0),
-                                     (0, 200, 255)], labels=["N", "E"], radii=0.05), static=True)
+    # the compass in a corner of the grid, so its labels clear the vehicle and "V rel"
+    rr.log(bp.ATT_NORTH, rr.Arrows3D(origins=[[-7.0, -7.0, 0.0]] * 2,
+                                     vectors=[[3.5, 0, 0], [0, 3.5, 0]], colors=[(255, 200, 0),
+                                     (0, 170, 255)], labels=["N", "E"], radii=0.06), static=True)
     v, tri, col = mesh
-    rr.log(bp.ATT_MESH, rr.Mesh3D(vertex_positions=v, triangle_indices=tri, vertex_colors=col),
-           static=True)
+    rr.log(bp.ATT_MESH, rr.Mesh3D(vertex_positions=np.asarray(v, float) * MESH_SCALE,
+                                  triangle_indices=tri, vertex_colors=col), static=True)
     # ADI frame
     ring, ticks, aircraft, tape = attitude.adi_frame()
     # mid greys and amber text: readable on the viewer's light and dark themes alike
@@ -157,7 +228,7 @@ def log_display_styles() -> None:
     tick logs positions only (rerun combines the static and the timed components)."""
     ui = rr.Radius.ui_points
     rr.log(bp.HV_CURRENT, rr.Points2D.from_fields(colors=[C_CURRENT], radii=ui(6.0)), static=True)
-    rr.log(bp.HV_FLOWN, rr.LineStrips2D.from_fields(colors=[C_FLOWN], radii=ui(1.5)), static=True)
+    rr.log(bp.HV_FLOWN, rr.LineStrips2D.from_fields(colors=[C_FLOWN], radii=ui(2.5)), static=True)
     rr.log(bp.MAP_CURRENT, rr.GeoPoints.from_fields(colors=[C_CURRENT], radii=ui(7.0)), static=True)
     rr.log(bp.MAP_TRACK, rr.GeoLineStrings.from_fields(colors=[C_FLOWN], radii=ui(2.0)), static=True)
     log_attitude_styles()
@@ -169,8 +240,13 @@ def log_attitude_styles() -> None:
     rr.log(bp.ATT_VELOCITY, rr.Arrows3D.from_fields(colors=[(255, 120, 0)], labels=["V rel"],
                                                     radii=0.05), static=True)
     lines, text = [C_ADI_LINE], [C_ADI_TEXT]
-    rr.log(bp.ADI_HORIZON, rr.LineStrips2D.from_fields(colors=[(80, 170, 255)], radii=ui(2.5)),
+    rr.log(bp.ADI_HORIZON, rr.LineStrips2D.from_fields(colors=[(240, 240, 240)], radii=ui(2.5)),
            static=True)
+    fill_r = 0.5 * attitude.FILL_STEP + 0.3          # scene units: the chords overlap a little
+    rr.log(bp.ADI_SKY, rr.LineStrips2D.from_fields(colors=[C_ADI_SKY], radii=fill_r,
+                                                   draw_order=-20.0), static=True)
+    rr.log(bp.ADI_GROUND, rr.LineStrips2D.from_fields(colors=[C_ADI_GROUND], radii=fill_r,
+                                                      draw_order=-20.0), static=True)
     rr.log(bp.ADI_LADDER, rr.LineStrips2D.from_fields(colors=lines, radii=ui(1.0)), static=True)
     rr.log(bp.ADI_BANK_POINTER, rr.LineStrips2D.from_fields(colors=[(255, 200, 0)], radii=ui(2.0)),
            static=True)
@@ -213,8 +289,10 @@ def log_attitude(s: dict) -> None:
     vn, ve, vd = s["v_north_ft_s"], s["v_east_ft_s"], s["v_down_ft_s"]
     vm = math.sqrt(vn * vn + ve * ve + vd * vd) or 1.0
     rr.log(bp.ATT_VELOCITY, rr.Arrows3D.from_fields(
-        vectors=np.array([[6.0 * vn / vm, 6.0 * ve / vm, 6.0 * vd / vm]])))
+        vectors=np.array([[V_ARROW * vn / vm, V_ARROW * ve / vm, V_ARROW * vd / vm]])))
     d = attitude.adi_dynamic(s["pitch_deg"], s["roll_deg"], s["heading_deg"])
+    rr.log(bp.ADI_SKY, rr.LineStrips2D.from_fields(strips=d["sky"]))
+    rr.log(bp.ADI_GROUND, rr.LineStrips2D.from_fields(strips=d["ground"]))
     rr.log(bp.ADI_HORIZON, rr.LineStrips2D.from_fields(strips=_no_nan(d["horizon"])))
     rr.log(bp.ADI_LADDER, rr.LineStrips2D.from_fields(strips=_no_nan(d["ladder"])))
     pts, txt = d["ladder_labels"]
@@ -236,8 +314,8 @@ def log_prediction(fp) -> None:
     nom = fp.nominal
     if nom is not None:
         _t, h, v, lat, lon = (a[_every_nth(len(a))] for a in nom.track(0))
-        rr.log(bp.HV_PREDICTED, rr.LineStrips2D([hv_xy(v, h)], colors=[C_PRED],
-                                                radii=rr.Radius.ui_points(1.5)))
+        rr.log(bp.HV_PREDICTED, rr.Points2D(hv_xy(v, h), colors=[C_PRED_HV],
+                                            radii=rr.Radius.ui_points(2.0)))
         ll = np.column_stack([np.degrees(lat), np.degrees(lon)])
         rr.log(bp.MAP_PREDICTED_TRACK, rr.GeoLineStrings(lat_lon=_split_dateline(ll),
                                                          colors=[C_PRED],
@@ -300,6 +378,34 @@ def event_text(e: dict) -> str:
     elif kind == "end":
         bits.append(str(data.get("reason", "")))
     return f"t {t:8.1f} s  {kind}" + (f": {'; '.join(bits)}" if bits else "")
+
+
+class ClockSlips:
+    """Clock slips (the server's sim time slipping against the wall clock) summarised in the
+    readout rather than listed with the events: on a loaded machine they come by the hundred
+    and hid the flight events."""
+
+    def __init__(self):
+        self.count = 0
+        self.worst_s = 0.0
+
+    def note(self, e: dict) -> bool:
+        """True (and counted) for a clock_slip event."""
+        if e.get("kind") != "clock_slip":
+            return False
+        data = e.get("data") or {}
+        self.count = max(self.count + 1, int(data.get("slips") or 0))
+        late = data.get("lateness_s")
+        if isinstance(late, (int, float)) and math.isfinite(late):
+            self.worst_s = max(self.worst_s, float(late))
+        return True
+
+    def summary(self) -> str | None:
+        if not self.count:
+            return None
+        return (f"**clock** {self.count:,} slip{'s' if self.count != 1 else ''}, worst "
+                f"{self.worst_s:.2f} s late: this machine cannot keep the speed; lower it "
+                f"(`--speed`) or close other programs")
 
 
 def log_event(e: dict) -> None:

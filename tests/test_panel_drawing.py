@@ -1,0 +1,62 @@
+"""What the panel draws, without a viewer: the shaded corridor, the ADI's ball, the offline
+map's coastlines and degree labels, the clock-slip summary (issue 17's readability items)."""
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from instruments import attitude, corridor, geo, views
+from instruments.models import FlightModel
+from sim_server.scenario.loader import load_scenario
+
+
+def test_admissible_corridor_is_above_the_limits_and_below_the_recovery_ceiling():
+    sc = load_scenario("case2")
+    c = corridor.compute(FlightModel.from_scenario(sc), math.degrees(sc.initial.alpha_rad),
+                         with_recovery=True)
+    mask = views.admissible_mask(c)
+    col = int(20_000 / views.HV_SHADE_FT_S)
+    h = views.HV_TOP_FT - (np.arange(mask.shape[0]) + 0.5) * views.HV_SHADE_FT
+    inside = h[mask[:, col]]
+    v, lines = 20_000.0, c.lines
+    floor = max(np.interp(v, *lines[k]) for k in views.LIMIT_LINES)
+    ceiling = np.interp(v, *lines["recovery"])
+    assert inside.size and inside.min() >= floor and inside.max() <= min(ceiling, views.HV_TOP_FT)
+    assert inside.min() - floor < 2 * views.HV_SHADE_FT          # the band reaches the limits
+    assert not mask[:, int(27_000 / views.HV_SHADE_FT_S)].any()   # no ceiling above circular
+
+
+def test_adi_ball_sky_above_the_horizon_ground_below_and_turning_with_bank():
+    d = attitude.adi_dynamic(0.0, 0.0, 90.0)
+    assert (d["sky"][..., 1] < 0).all() and (d["ground"][..., 1] > 0).all()     # y points down
+    assert len(d["sky"]) == len(d["ground"]) == 9          # chords 10 units apart
+    assert (np.hypot(d["sky"][..., 0], d["sky"][..., 1]) <= attitude.RADIUS + 1e-9).all()
+    d = attitude.adi_dynamic(10.0, 90.0, 90.0)       # pitch up: more sky; banked
+    assert len(d["sky"]) > len(d["ground"])
+    xs, xg = d["sky"][..., 0].mean(), d["ground"][..., 0].mean()
+    assert abs(xs - xg) > 20.0 and abs(d["sky"][..., 1].mean()) < 5.0   # the ball turned 90 deg
+
+
+def test_offline_map_has_small_coastlines_and_readable_degree_labels():
+    path = os.path.join(os.path.dirname(geo.__file__), "data", "coastlines_110m.json")
+    assert os.path.getsize(path) < 200_000
+    pts = np.vstack(geo.coastlines())
+    assert len(pts) > 4_000 and np.abs(pts[:, 0]).max() <= 90 and np.abs(pts[:, 1]).max() <= 180
+    # Cape Agulhas (34.83 S, 20.0 E) and Cape Horn (55.98 S, 67.27 W) are on the 1:110m coast
+    for lat, lon in ((-34.83, 20.0), (-55.98, -67.27)):
+        assert np.hypot(pts[:, 0] - lat, pts[:, 1] - lon).min() < 1.0
+    strokes = geo.degree_label("-30", 10.0, 20.0, 3.0)
+    assert len(strokes) == 1 + 5 + 6           # '-': g; '3': abgcd; '0': abcdef
+    lab = np.vstack(geo.degree_labels(-10.0, 30.0))
+    assert np.abs(lab[:, 0]).max() < 90 and len(lab) > 100
+
+
+def test_clock_slips_are_summarised_with_count_worst_and_advice():
+    c = views.ClockSlips()
+    assert c.summary() is None and not c.note({"kind": "first_altitude_minimum"})
+    for k, late in enumerate([0.2, 0.9, 0.4]):
+        assert c.note({"kind": "clock_slip", "data": {"slips": k + 1, "lateness_s": late}})
+    text = c.summary()
+    assert "3 slips" in text and "worst 0.90 s" in text and "--speed" in text
