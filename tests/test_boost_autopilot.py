@@ -116,5 +116,18 @@ def test_gains_use_current_mass_properties():
     g1 = autopilot.agc_gains(ixx1, iyy1, xcg1, STAGE1.x_nozzle_ft, 1.9, 125000.0, 0.0, 23.76,
                              2.6, 250.0 / 12.0)
     assert g1[2] < g0[2] and g1[0] < g0[0]
+    # with dynamic pressure the C_N-alpha term of K_theta (eq. 31) enters, and it too follows
+    # the current X_CG: (C_Na q S (X_CG - X_CP))/(T l_N), X_CP 250 in from the nose
+    q, s_ref, c_na, x_cp, thr = 2000.0, 23.76, 2.6, 250.0 / 12.0, 125000.0
+    for ixx, iyy, xcg, g_still in ((ixx0, iyy0, xcg0, g0), (ixx1, iyy1, xcg1, g1)):
+        g_q = autopilot.agc_gains(ixx, iyy, xcg, STAGE1.x_nozzle_ft, 1.9, thr, q, s_ref, c_na,
+                                  x_cp)
+        aero = c_na * q * s_ref * (xcg - x_cp) / (thr * (STAGE1.x_nozzle_ft - xcg))
+        assert aero > 0.0                           # CP ahead of the CG: more gain needed
+        assert g_q[3] - g_still[3] == pytest.approx(aero, rel=1e-12)
+        assert g_q[:3] == g_still[:3]               # the rate and roll gains have no aero term
+    aero0 = c_na * q * s_ref * (xcg0 - x_cp) / (thr * (STAGE1.x_nozzle_ft - xcg0))
+    aero1 = c_na * q * s_ref * (xcg1 - x_cp) / (thr * (STAGE1.x_nozzle_ft - xcg1))
+    assert abs(aero1 / aero0 - 1.0) > 0.1           # the CG moved: the aero term moved with it
     assert p[1] > 2000.0
     assert STAGE2.x_nozzle_ft > STAGE3.x_nozzle_ft

@@ -44,6 +44,8 @@ def test_trajectory1_events_and_max_q(traj1):
     names = [(round(t, 6), n) for t, n, _ in traj1.events]
     assert (57.0, "staging") in names and (131.6, "staging") in names
     kinds = [n for _, n in names]
+    # REGRESSION PIN: the event order of our own flight (the thesis prints no event list); the
+    # order of the phases follows docs/model/boost.md 8, the rest is ours
     assert kinds == ["lift_off", "tilt", "gravity_turn", "no_attitude_control", "staging",
                      "staging", "perigee_radius_reached", "cutoff", "orbit_achieved"]
     # the stage-1 coast between burn-out (56.598 s) and stage-2 ignition holds no attitude

@@ -78,7 +78,12 @@ def consoles():
 
 
 def _comparable(rec):
-    skip = set(NOT_COMPARED) | {"type", "run_state", "last_command", "guidance_mode"}
+    # besides replay's own NOT_COMPARED (wall time, speed, stats, decimation), two fields
+    # describe how a flight was driven, not its state: run_state (a live server is "running"
+    # or "paused" where fast time is "running") and last_command (its id and origin name the
+    # process that sent it). guidance_mode is compared: a mode command lands on the same frame
+    # either way.
+    skip = set(NOT_COMPARED) | {"type", "run_state", "last_command"}
     return {k: v for k, v in rec.items() if k not in skip}
 
 

@@ -11,8 +11,10 @@ def test_case2_appendix_d3():
     sc = load_scenario("case2")
     k = initial_kinematics(sc.initial, sc.model)
     u, v, w = k.uvw_inertial_body_ft_s
-    # exact values computed from the initial conditions; the printed 23,178.450 / 6,189.7513
-    # follow from a path angle rounded to 0.9518 deg and agree with these to 0.02 ft/s
+    # REGRESSION PINS of our own computation from the initial conditions (docs/model/reentry.md
+    # 13.4.4; the independent reproduction gives the same): not published numbers. The printed
+    # ones, 23,178.450 / 6,189.7513, follow from a path angle rounded to 0.9518 deg and are
+    # the validation below, to 0.1 ft/s
     assert k.sink_rate_ft_s == pytest.approx(398.5017, abs=0.02)
     assert u == pytest.approx(23_178.454, abs=0.02)
     assert w == pytest.approx(6_189.739, abs=0.02)
@@ -26,6 +28,8 @@ def test_case2_appendix_d3():
 
 
 def test_case1_initial_state():
+    # REGRESSION PINS: our own values (docs/model/reentry.md 8.2; the report prints none for
+    # Case I)
     sc = load_scenario("case1")
     k = initial_kinematics(sc.initial, sc.model)
     u, v, w = k.uvw_inertial_body_ft_s
@@ -37,6 +41,7 @@ def test_case1_initial_state():
 
 
 def test_s4_non_rotating_initial_state():
+    # REGRESSION PIN: our own values (docs/model/reentry.md 8.2), not printed in the report
     sc = load_scenario("s4")
     k = initial_kinematics(sc.initial, sc.model)
     u, v, w = k.uvw_inertial_body_ft_s

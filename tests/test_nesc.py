@@ -505,7 +505,7 @@ def test_run_writes_the_s119_columns(tmp_path):
 
 @pytest.mark.slow
 def test_verify_nesc_cli(tmp_path):
-    p = udoftt("verify", "nesc", "--data", str(DATA), "--docs", str(tmp_path), "--no-plots")
+    p = udoftt("verify", "nesc", "--data", str(DATA), "--report", str(tmp_path), "--no-plots")
     assert p.returncode == 0, p.stdout + p.stderr
     lines = p.stdout.splitlines()
     assert "case 06  altitudeMsl_ft" in p.stdout
@@ -515,7 +515,7 @@ def test_verify_nesc_cli(tmp_path):
     assert "nesc: 10 cases with data" in p.stdout
     md = (tmp_path / "nesc.md").read_text()
     assert "| 06 | `nesc06` |" in md and "**FAIL**" not in md
-    p = udoftt("verify", "nesc", "--data", str(tmp_path / "nothing"), "--docs", str(tmp_path))
+    p = udoftt("verify", "nesc", "--data", str(tmp_path / "nothing"), "--report", str(tmp_path))
     assert p.returncode == 2 and "no NESC case folders" in p.stderr
 
 
@@ -534,7 +534,7 @@ def test_verify_nesc_cli_fails_with_exit_1(tmp_path):
         out = io.StringIO()
         csv.writer(out, lineterminator="\n").writerows(rows)
         (tmp_path / "data" / folder / path.name[:-3]).write_text(out.getvalue())
-    p = udoftt("verify", "nesc", "--data", str(tmp_path / "data"), "--docs", str(tmp_path),
+    p = udoftt("verify", "nesc", "--data", str(tmp_path / "data"), "--report", str(tmp_path),
                "--no-plots")
     assert p.returncode == 1, p.stdout + p.stderr
     line = next(l for l in p.stdout.splitlines() if "altitudeMsl_ft" in l)

@@ -112,6 +112,9 @@ def test_rrd_has_every_view_with_the_expected_samples(case3_session, case3_rrd):
     reader, timed, static = rows_by_entity(case3_rrd)
     assert [(r.application_id) for r in reader.recordings()] == [bp.APP_ID]
     assert len(reader.blueprints()) >= 1                       # the layout travels in the file
+    # n_display and n_pred are counted above from the session's own times (not pins); the
+    # 2_150 and 22 are REGRESSION PINS of that count for this scenario at the shipped rates,
+    # taken from our own output, not a published number
     assert len(states) > 20_000 and n_display == 2_150 and n_pred == 22
     for e in SERIES_ENTITIES:
         assert timed[e] == len(states), (e, timed[e])

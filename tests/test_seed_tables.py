@@ -5,15 +5,37 @@ Every number below is a row of `udoftt verify seed`: the bars are set in sim_ser
 marks as misprinted, reconstructed or hand-calculated carry status "reported" and are listed
 but not failed; a reported cell that starts to pass is fine, a new failure is not.
 """
+import math
+
 import pytest
 
-# Reference-formulation cells of Table 6.1/6.2 that miss their bar, with the likely cause
-# (closing note of the dynamics issue). A change that fixes one must remove it from here.
-KNOWN_REFERENCE_MISSES = {
-    ("Table 6.1", "s4", "first max v_ft_s"),    # 22,913 vs 22,933: every other S4 cell matches
-    ("Table 6.1", "s6", "first min gamma_deg"),  # S6 bottoms out at 100 s on a 5-s grid
-    ("Table 6.2", "s6", "T6.2 beta_max"),        # 2.35 vs 2.39; S6 is "completely worthless"
+from sim_server.verify import published as pub
+from sim_server.verify.checks import judge
+
+# Reference-formulation cells where the report prints a number that an independent
+# reproduction from the report alone does not give, while it gives ours to the printed digit
+# (sim_server.verify.published.REPRODUCED; evidence in docs/validation/seed.md): reported.
+REPRODUCED_CELLS = {
+    ("Table 6.1", "s4", "first max v_ft_s"),     # ours and the reproduction 22,913; printed 22,933
+    ("Table 6.1", "s6", "first min gamma_deg"),  # 0.1565; printed 0.1374
+    ("Table 6.2", "s6", "T6.2 beta_max"),        # 2.35; printed 2.39
 }
+
+
+def test_a_reproduced_cell_is_reported_only_at_the_reproduction_value():
+    # S4's first-maximum V: printed 22,933, the reproduction 22,913, bar 10 ft/s
+    repro = pub.REPRODUCED[("s4", "max", "v_ft_s")]
+    args = ("Table 6.1 reference", "s4", "first max v_ft_s")
+    assert judge(*args, 22_913.3, 22_933.0, 10.0, "10 ft/s", reproduction=repro).status == "reported"
+    assert judge(*args, 22_927.0, 22_933.0, 10.0, "10 ft/s", reproduction=repro).status == "pass"
+    # a real miss is not absorbed: one ft/s off the reproduction, or far off, still fails
+    for ours in (22_914.0, 22_900.0, 22_960.0):
+        assert judge(*args, ours, 22_933.0, 10.0, "10 ft/s", reproduction=repro).status == "FAIL"
+    # and to the printed digit means the printed digit: 0.1565 vs 0.1566 is a miss
+    g = pub.REPRODUCED[("s6", "min", "gamma_deg")]
+    args = ("Table 6.1 reference", "s6", "first min gamma_deg")
+    assert judge(*args, 0.15652, 0.1374, 0.002, "0.002 deg", reproduction=g).status == "reported"
+    assert judge(*args, 0.1566, 0.1374, 0.002, "0.002 deg", reproduction=g).status == "FAIL"
 
 
 def _rows(report, prefix):
@@ -41,10 +63,16 @@ def test_table_5_1_production(seed_report):
 
 @pytest.mark.slow
 def test_table_5_1_reference(seed_report):
-    rows = _rows(seed_report, "Table 5.1 reference")
-    _assert_all_pass(rows)
-    by = {(c.case, c.item): c for c in rows}
-    # the reproduction values of docs/model/reentry.md 9.1, to the printed digit
+    _assert_all_pass(_rows(seed_report, "Table 5.1 reference"))
+
+
+@pytest.mark.slow
+def test_regression_pins_reference_table_5_1(seed_report):
+    # REGRESSION PINS, not validation: values of our own output when this was written (they
+    # also equal the independent reproduction's, docs/model/reentry.md 9.1). The report prints
+    # 206,677 / 207,337 / 49.17; those are judged against the bars by the test above. A model
+    # change that moves these must say why.
+    by = {(c.case, c.item): c for c in _rows(seed_report, "Table 5.1 reference")}
     assert round(by[("case1", "first min h_ft")].ours) == 206_715
     assert round(by[("case2", "first min h_ft")].ours) == 207_376
     assert round(by[("case3", "end lon_deg")].ours, 2) == 49.20
@@ -72,8 +100,24 @@ def test_table_6_1_s3_s4_production(seed_report):
 @pytest.mark.slow
 def test_table_6_1_and_6_2_reference(seed_report):
     rows = _rows(seed_report, "Table 6.1 reference") + _rows(seed_report, "Table 6.2 reference")
-    failed = {(c.group[:9], c.case, c.item) for c in rows if c.failed}
-    assert failed == KNOWN_REFERENCE_MISSES
+    assert not [c for c in rows if c.failed]
+    by = {(c.group[:9], c.case, c.item): c for c in rows}
+    for key in REPRODUCED_CELLS:
+        c = by[key]
+        assert c.status == "reported" and "independent reproduction" in c.note, c
+        # the same cell with ours moved a further two bars from the printed value: FAIL again
+        away = math.copysign(2.0 * c.tol, c.ours - c.published)
+        moved = judge(c.group, c.case, c.item, c.ours + away, c.published, c.tol,
+                      c.tol_text, reproduction=pub.REPRODUCED[_published_key(key)])
+        assert moved.status == "FAIL", moved
+
+
+def _published_key(key):
+    table, case, item = key
+    if table == "Table 6.2":
+        return (case, "t62", item.split()[-1])
+    row, col = item.split(" ", 2)[1], item.split(" ", 2)[2]
+    return (case, row, col)
 
 
 @pytest.mark.slow
@@ -94,3 +138,9 @@ def test_production_equals_complete_12_state(seed_report):
 @pytest.mark.slow
 def test_case3_cross_range(seed_report):
     _assert_all_pass(_rows(seed_report, "Sec. 9.5"))
+
+
+@pytest.mark.slow
+def test_no_cell_fails_so_verify_seed_exits_0(seed_report):
+    # `udoftt verify seed` exits 1 exactly when a row FAILs (sim_server/cli/verify_cmd.py)
+    assert not [f"{c.group} {c.case} {c.item}" for c in seed_report.checks if c.failed]

@@ -109,7 +109,7 @@ def _csv_row(o: dict) -> dict:
     return row
 
 
-def verify_boost(docs: Path) -> bool:
+def verify_boost() -> bool:
     """Trajectory 1 against Table 2 and the Table 3 cases; True if anything failed."""
     from sim_server.boost import scenario as bs
     from sim_server.boost import table2, table3
@@ -126,5 +126,6 @@ def verify_boost(docs: Path) -> bool:
     print(f"\nboost: Table 2 {len(rows2)} numbers, {len(failed2)} failed; Table 3 "
           f"{sum(r['status'] == 'orbit' for r in rows3)} orbits, {len(failed3)} outside the "
           f"terminal box, {sum(r['status'] != 'orbit' for r in rows3)} refused or not reachable")
-    print(f"(the full write-up with the model and its decisions: {docs / 'boost.md'})")
+    print("(the full write-up with the model and its decisions: docs/validation/boost.md in "
+          "the repository)")
     return bool(failed2 or failed3)

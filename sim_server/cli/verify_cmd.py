@@ -8,13 +8,15 @@ from pathlib import Path
 def add_parser(sub) -> None:
     p = sub.add_parser("verify", help="compare against the published tables",
                        description="Fly the published cases and print ours / published / "
-                       "tolerance / pass for every number; write docs/validation/*.md with plots. "
-                       "Exit 1 on any failure.")
+                       "tolerance / pass for every number. Writes nothing unless --report DIR "
+                       "is given (the repository's own docs/validation pages are made with "
+                       "--report docs/validation from its root). Exit 1 on any failure.")
     p.add_argument("what", choices=["seed", "nesc", "boost", "all"],
                    help="seed: the 1962 report's tables; nesc: NASA's check cases; boost: Martinsen")
-    p.add_argument("--docs", default="docs/validation", metavar="DIR",
-                   help="where to write the markdown report and plots (default docs/validation)")
-    p.add_argument("--no-plots", action="store_true", help="skip the plots")
+    p.add_argument("--report", "--docs", dest="report", metavar="DIR", default=None,
+                   help="also write the markdown report (seed.md, nesc.md) and its plots to DIR "
+                   "(created if missing); plots need matplotlib (pip install 'udoftt[docs]')")
+    p.add_argument("--no-plots", action="store_true", help="with --report: skip the plots")
     p.add_argument("--data", metavar="DIR",
                    help="nesc: folder of the NESC reference trajectories (default: "
                    "$UDOFTT_NESC_DATA, else the repository's 1-s copy in tests/data/nesc)")
@@ -31,8 +33,26 @@ def run(args) -> int:
             failed |= _nesc(args)
         else:
             from sim_server.cli.boost_run import verify_boost
-            failed |= verify_boost(Path(args.docs))
+            failed |= verify_boost()
     return 1 if failed else 0
+
+
+def _report_dir(args) -> Path | None:
+    """The --report folder, or None; the matplotlib check is said once, not hidden."""
+    if args.report is None:
+        return None
+    if not args.no_plots and not plotting_available():
+        print("verify: matplotlib is not installed, so the report has no plots "
+              "(pip install 'udoftt[docs]', or pass --no-plots to silence this)", file=sys.stderr)
+    return Path(args.report)
+
+
+def plotting_available() -> bool:
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 def _seed(args) -> bool:
@@ -52,8 +72,10 @@ def _seed(args) -> bool:
     for note in mach_floor_notes(rep.flights):
         print(f"mach floor: {note}")
     print(f"\nseed: {len(rep.checks)} numbers, {n_fail} failed, {n_rep} reported (suspect cells)")
-    md = write_seed_report(rep, Path(args.docs), plots=not args.no_plots)
-    print(f"wrote {md}")
+    where = _report_dir(args)
+    if where is not None:
+        md = write_seed_report(rep, where, plots=not args.no_plots)
+        print(f"wrote {md}")
     return n_fail > 0
 
 
@@ -77,6 +99,8 @@ def _nesc(args) -> bool:
         print(line)
     n_fail = sum(not c.passed for c in rep.cases)
     print(f"\nnesc: {len(rep.cases)} cases with data ({rep.data_dir}), {n_fail} failed")
-    md = nesc.write_nesc_report(rep, Path(args.docs), plots=not args.no_plots)
-    print(f"wrote {md}")
+    where = _report_dir(args)
+    if where is not None:
+        md = nesc.write_nesc_report(rep, where, plots=not args.no_plots)
+        print(f"wrote {md}")
     return rep.failed

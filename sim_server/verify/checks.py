@@ -25,8 +25,19 @@ class Check:
         return self.status == "FAIL"
 
 
-def judge(group, case, item, ours, published, tol, tol_text, suspect_reason="", note=""):
+def judge(group, case, item, ours, published, tol, tol_text, suspect_reason="", note="",
+          reproduction=None):
+    """A pass / FAIL / reported row. `reproduction` = (value, printed decimals) of an
+    independent reproduction that disagrees with the printed number: a miss is *reported* only
+    while ours equals that value to the printed digit, otherwise it is judged as usual."""
     ok = abs(ours - published) <= tol
+    if reproduction is not None and not ok:
+        value, decimals = reproduction
+        if round(ours, decimals) == round(value, decimals):
+            note = (note + "; " if note else "") + (
+                f"the report's own number: an independent reproduction gives {value:,.{decimals}f}"
+                " to the printed digit, as ours does")
+            return Check(group, case, item, ours, published, tol, tol_text, "reported", note)
     if suspect_reason:
         status = "pass" if ok else "reported"
         note = (note + "; " if note else "") + suspect_reason
@@ -54,11 +65,15 @@ def _fmt(x: float) -> str:
 
 def format_table(checks: list[Check]) -> list[str]:
     """Plain-text table, one row per number."""
-    head = f"{'group':28} {'case':6} {'item':26} {'ours':>12} {'published':>12} {'diff':>10} {'tolerance':>12}  status"
+    gw = max([len("group")] + [len(c.group) for c in checks])       # never cut a group name
+    iw = max([len("item")] + [len(c.item) for c in checks])
+    tw = max([len("tolerance")] + [len(c.tol_text) for c in checks])
+    head = (f"{'group':{gw}} {'case':6} {'item':{iw}} {'ours':>12} {'published':>12} "
+            f"{'diff':>10} {'tolerance':>{tw}}  status")
     lines = [head, "-" * len(head)]
     for c in checks:
-        lines.append(f"{c.group[:28]:28} {c.case:6} {c.item[:26]:26} {_fmt(c.ours):>12} "
-                     f"{_fmt(c.published):>12} {_fmt(c.diff):>10} {c.tol_text[:12]:>12}  {c.status}"
+        lines.append(f"{c.group:{gw}} {c.case:6} {c.item:{iw}} {_fmt(c.ours):>12} "
+                     f"{_fmt(c.published):>12} {_fmt(c.diff):>10} {c.tol_text:>{tw}}  {c.status}"
                      + (f"  ({c.note})" if c.note else ""))
     return lines
 

@@ -631,7 +631,7 @@ def write_nesc_report(rep: NescReport, docs: Path, plots: bool = True) -> Path:
                 lines += [f"![case {c.case:02d}]({name})", "",
                           f"![case {c.case:02d}, differences from SIM 5]({band_name})", ""]
             except ImportError:
-                pass
+                lines += ["(No plots: matplotlib is not installed.)", ""]
         lines += ["| variable | abs_tol | reference set | worst excess | at t, s | x tol | "
                   "margin use | max abs(ours - SIM 5) | result |",
                   "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]

@@ -125,6 +125,19 @@ SUSPECT = {
     ("p4", "max", "v_ft_s"): "possibly OCR 3->5 (note d)",
 }
 
+# Cells where an independent reproduction of the report's model, written from the report alone
+# (12-state RK4 on the report's step grid), gives the same value as ours to the printed digit
+# and the report prints another: the printed number is the report's own (a misprint, or what
+# its program did), not a miss of ours to tune away. Such a cell is *reported* only while ours
+# still equals the reproduction to the printed digit; any other value is judged by the bar, so
+# a real miss still fails. Evidence: docs/validation/seed.md ("Reported: the report's own
+# numbers"). (table key, row, column) -> (reproduction value, printed decimals).
+REPRODUCED = {
+    ("s4", "max", "v_ft_s"): (22_913.0, 0),          # printed 22,933
+    ("s6", "min", "gamma_deg"): (0.1565, 4),         # printed 0.1374
+    ("s6", "t62", "beta_max"): (2.35, 2),            # printed 2.39
+}
+
 # S1 as read here ("drop Vdot_er") barely moves the trajectory: the first maximum by -10 ft, not
 # the printed -42 ft (docs/model/reentry.md 13.4.11). Its cells are reported, not failed.
 for _row, _cells in TABLE_6_1["s1"].items():

@@ -78,6 +78,35 @@ def _plot_roll(rep, path: Path) -> None:
     plt.close(fig)
 
 
+def _reproduced_section(checks) -> list[str]:
+    """The evidence for the cells reported as the report's own numbers."""
+    rows = [c for c in checks if c.status == "reported" and "independent reproduction" in c.note]
+    if not rows:
+        return []
+    out = ["## Reported: the report's own numbers", "",
+           "In these cells the report prints a value that the model it describes does not give. "
+           "An independent reproduction of that model, written from the report alone (the "
+           "12-state Euler/lat/lon equations with RK4 on the report's 5-s grid, 1-s steps from "
+           "185 to 206 s), gives the same value as ours to the printed digit (it is the reproduction that "
+           "confirmed the report's readings, docs/model/reentry.md 9). The printed numbers are "
+           "therefore the report's (a misprint, or what its program did), not misses of the "
+           "model: they are reported, not failed. They stay reported only while ours equals "
+           "the reproduction to the printed digit; any other value is judged by the bar and "
+           "fails if outside it (tests/test_seed_tables.py).", "",
+           "| group | case | item | printed | reproduction | ours |", "|---|---|---|---:|---:|---:|"]
+    for c in rows:
+        repro = c.note.split("gives ", 1)[1].split(" ", 1)[0]
+        out.append(f"| {c.group} | {c.case} | {c.item} | {_fmt_cell(c.published, repro)} | "
+                   f"{repro} | {_fmt_cell(c.ours, repro)} |")
+    return out + [""]
+
+
+def _fmt_cell(x: float, like: str) -> str:
+    """x with as many decimals as `like` (the printed digit)."""
+    d = len(like.split(".", 1)[1]) if "." in like else 0
+    return f"{x:,.{d}f}"
+
+
 def write_seed_report(rep, docs: Path, plots: bool = True) -> Path:
     docs.mkdir(parents=True, exist_ok=True)
     images = []
@@ -91,6 +120,7 @@ def write_seed_report(rep, docs: Path, plots: bool = True) -> Path:
             images.append("seed_roll_transient.png")
         except ImportError:
             images = []
+    no_plots = ["(No plots: matplotlib is not installed.)", ""] if plots and not images else []
     n_fail = sum(c.failed for c in rep.checks)
     n_rep = sum(c.status == "reported" for c in rep.checks)
     lines = [
@@ -113,6 +143,8 @@ def write_seed_report(rep, docs: Path, plots: bool = True) -> Path:
         "as read in docs/model/reentry.md 7).",
         "",
     ]
+    lines += _reproduced_section(rep.checks)
+    lines += no_plots
     for img in images:
         lines += [f"![{img}]({img})", ""]
     lines += markdown_table(rep.checks)
@@ -120,7 +152,7 @@ def write_seed_report(rep, docs: Path, plots: bool = True) -> Path:
     notes = mach_floor_notes(rep.flights)
     if notes:
         lines += ["", "**Mach-2 coefficient floor** (docs/model/reentry.md 13.4.12) engaged "
-                  "before the stop altitude in:", ""] + [f"- {n}" for n in notes]
+                  "in:", ""] + [f"- {n}" for n in notes]
     path = docs / "seed.md"
     path.write_text("\n".join(lines) + "\n")
     return path

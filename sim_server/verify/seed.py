@@ -50,9 +50,11 @@ def mach_floor_notes(flights: dict) -> list[str]:
         mf = fl.mach_floor
         if mf:
             label = key if isinstance(key, str) else " ".join(str(k) for k in key)
+            stop = fl.scenario.stop.altitude_below_ft
+            where = ("above the stop altitude" if stop is None or mf["alt_ft"] >= stop
+                     else "at the end of the step that crosses the stop altitude")
             out.append(f"{label}: Mach {mf['mach']:.4f} < {mf['floor']:g} at {mf['alt_ft']:,.0f} ft "
-                       "(above the stop altitude): the aerodynamics are held at M = "
-                       f"{mf['floor']:g} from there")
+                       f"({where}): the aerodynamics are held at M = {mf['floor']:g} from there")
     return out
 
 
@@ -173,8 +175,15 @@ def compare_events(group: str, case: str, flight: Flight, table: dict, bars: dic
             if extra_suspect and (case, row, key) in extra_suspect:
                 reason = extra_suspect[(case, row, key)]
             out.append(judge(group, case, item, ours, published, _tol(bar, published),
-                             bar[2], reason, note))
+                             bar[2], reason, note,
+                             _reproduction(group, (case, row, key))))
     return out
+
+
+def _reproduction(group: str, key: tuple):
+    """The independent reproduction's value of a cell, for the reference formulation only (the
+    reproduction is of the report's 12-state form on its grid)."""
+    return pub.REPRODUCED.get(key) if REF in group else None
 
 
 def _extreme(window: list, key: str, kind: str, t_from: float = 185.0):
@@ -197,7 +206,8 @@ def compare_table_6_2(group: str, case: str, flight: Flight, production: bool) -
             vtol, vtext = 0.02, "0.02"
             ttol, ttext = 1.0, "1 s"
         reason = pub.SUSPECT.get((case, "t62", name), "")
-        out.append(judge(group, case, f"T6.2 {name}", ours, value, vtol, vtext, reason))
+        out.append(judge(group, case, f"T6.2 {name}", ours, value, vtol, vtext, reason,
+                         reproduction=None if production else pub.REPRODUCED.get((case, "t62", name))))
         out.append(judge(group, case, f"T6.2 {name} t_s", t_ours, t_pub, ttol, ttext))
     return out
 
