@@ -5,7 +5,7 @@ first altitude minimum / maximum and the stop conditions.
 Plain Python on a flat state vector `st` (layout below) so that one source is both the
 reference kernel (CPython, `st` a list) and the compiled one (`sim_server.kernel.compile`,
 `st` a numpy array). It returns flags; `sim_server.simulation.Simulation` builds the events
-from them exactly as its step-by-step reference path does (reentry-model.md 10: commands are
+from them exactly as its step-by-step reference path does (docs/model/reentry.md 10: commands are
 applied at frame boundaries only; the detector works on the step grid).
 """
 from __future__ import annotations
@@ -76,7 +76,7 @@ def glider_step(st, prm, fp):
         st[CMD_START + i] = cmd[i]
     st[T_START] = t
 
-    # classical RK4 (App. D.2.2), the command held over the step (10, [REC])
+    # classical RK4 (App. D.2.2), the command held over the step (docs/model/reentry.md 10)
     y = new_vector(N_Y)
     for i in range(N_Y):
         y[i] = st[Y + i]
