@@ -105,6 +105,8 @@ class Simulation(CommandQueue):
         if stop.time_s is not None:
             fp[gf.F_HAS_TIME], fp[gf.F_TIME] = 1.0, stop.time_s
         fp[gf.F_MAX_TIME] = stop.max_time_s
+        fp[gf.F_MACH_FLOOR] = sc.vehicle.mach_floor
+        fp[gf.F_MACH_BOUND] = _mach_floor_speed_bound_ft_s(sc.vehicle.mach_floor)
         if name == "numba":
             import numpy as np
 
@@ -421,6 +423,8 @@ class Simulation(CommandQueue):
             kind = "first_altitude_minimum" if flags & gf.EV_MIN else "first_altitude_maximum"
             self._extremum(kind, float(st[gf.EV_T]), vec(st[gf.EV_Y:gf.EV_Y + gf.N_Y]),
                            tuple(vec(st[gf.EV_CMD:gf.EV_CMD + 3])))
+        if flags & gf.EV_MACH_FLOOR:
+            self._mach_floor_event(self.grid.time(self.step_index), float(st[gf.EV_MACH]))
         if flags & gf.END_ALTITUDE_BELOW:
             self._stop("altitude_below", float(st[gf.T_START]),
                        vec(st[gf.Y_START:gf.Y_START + gf.N_Y]),
@@ -461,6 +465,7 @@ class Simulation(CommandQueue):
         st[gf.PREV2_ALT] = 0.0 if self._prev2_alt is None else self._prev2_alt
         st[gf.FOUND_MIN] = 1.0 if self._found_min else 0.0
         st[gf.FOUND_MAX] = 1.0 if self._found_max else 0.0
+        st[gf.MACH_SEEN] = 0.0 if self.event("mach_floor") is None else 1.0
         st[gf.K] = float(self.step_index)
 
     def _kernel_pull_detector(self) -> None:
@@ -492,9 +497,12 @@ class Simulation(CommandQueue):
         aux: dict = {}
         self._f(t, y, self.cmd.as_tuple(), aux)        # one derivative call: Mach at y
         if aux["mach"] < floor:
-            self.events.append(Event("mach_floor", self.frame, t,
-                                     {"mach": aux["mach"], "floor": floor,
-                                      "alt_ft": self.altitude_ft()}))
+            self._mach_floor_event(t, aux["mach"])
+
+    def _mach_floor_event(self, t: float, mach: float) -> None:
+        self.events.append(Event("mach_floor", self.frame, t,
+                                 {"mach": mach, "floor": self.scenario.vehicle.mach_floor,
+                                  "alt_ft": self.altitude_ft()}))
 
     def _end(self, reason: str, data: dict) -> None:
         if self.ended:

@@ -40,12 +40,15 @@ EV_Y = 68          # the sample an extremum event reports (the previous one at d
 EV_CMD = 82
 EV_T = 85
 K = 86             # step index (exact as a float below 2**53)
-N_ST = 87
+MACH_SEEN = 87     # 1.0 once the Mach floor's event has been raised
+EV_MACH = 88       # the Mach it reports
+N_ST = 89
 
 # --- the frame parameter vector fp
 (F_DT, F_HAS_FINE, F_FINE_DT, F_K_FINE, F_N_FINE, F_RADIUS, F_HAS_ALT_BELOW, F_ALT_BELOW,
- F_HAS_TIME, F_TIME, F_MAX_TIME) = range(11)
-N_FP = 11
+ F_HAS_TIME, F_TIME, F_MAX_TIME, F_MACH_FLOOR, F_MACH_BOUND) = range(13)
+N_FP = 13
+AUX_MACH = 20      # Mach's place in production_terms' aux tuple
 
 # --- flags returned
 EV_MIN = 1
@@ -55,6 +58,7 @@ END_GROUND = 8
 END_TIME = 16
 END_MAX_TIME = 32
 END_ANY = END_ALTITUDE_BELOW | END_GROUND | END_TIME | END_MAX_TIME
+EV_MACH_FLOOR = 64
 
 
 def sphere_altitude_ft(st, base, radius_ft):
@@ -147,6 +151,19 @@ def glider_step(st, prm, fp):
     st[DET_T] = t1
     st[DET_ALT] = alt
     st[DET_HAS] = 1.0
+
+    # the Mach floor of the trimmed aerodynamics (docs/model/reentry.md 13.4.12), once, as
+    # Simulation._detect_mach_floor does: a cheap speed bound first, then Mach at the step end
+    if st[MACH_SEEN] == 0.0 and fp[F_MACH_BOUND] > 0.0:
+        v2 = st[Y + 3] * st[Y + 3] + st[Y + 4] * st[Y + 4] + st[Y + 5] * st[Y + 5]
+        if v2 <= fp[F_MACH_BOUND] * fp[F_MACH_BOUND]:
+            for i in range(N_Y):
+                y[i] = st[Y + i]
+            _r, aux = production_terms(t1, y, (st[CMD], st[CMD + 1], st[CMD + 2]), prm)
+            if aux[AUX_MACH] < fp[F_MACH_FLOOR]:
+                st[MACH_SEEN] = 1.0
+                st[EV_MACH] = aux[AUX_MACH]
+                flags |= EV_MACH_FLOOR
 
     # stop conditions, in the reference's order
     if fp[F_HAS_ALT_BELOW] != 0.0 and alt < fp[F_ALT_BELOW]:
