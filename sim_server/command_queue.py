@@ -20,6 +20,10 @@ class CommandQueue:
         self._apply_due()
         return frame
 
+    def schedule_at_time(self, t_s: float, command) -> int:
+        """Queue a command for the first frame at or after sim time t_s."""
+        return self.schedule_command(self.frame_at_or_after(t_s), command)
+
     def _apply_due(self) -> None:
         """At a frame boundary: every command due, in the order scheduled, then the core's
         own boundary work (`_after_due`)."""

@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import csv
 
+from sim_server.core import Core
 
-def fly(sim, *, script=None, recorder=None, sample=None, every_s: float = 1.0,
+
+def fly(sim: Core, *, script=None, recorder=None, sample=None, every_s: float = 1.0,
         warn=None) -> None:
     """Fly `sim` to its end. `script`: a parsed sim_server.script.Script; `recorder`: a
     SessionWriter (closed at the end); `sample(sim)`: called at the start, at the first frame

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass
 from sim_server import schema
 from sim_server.boost.serving import BoostModelOptions
 from sim_server.commands import PendingCommand
+from sim_server.core import Core
 from sim_server.scenario.loader import scenario_from_dict
 from sim_server.scenario.set_items import apply_set_items
 from sim_server.session.format import NOT_COMPARED, SessionError
@@ -106,6 +107,7 @@ class Refly:
     def __init__(self, session: Session, overrides=(), start: int | None = None):
         self.session = session
         self.scenario, self.sim = scenario_and_core(session, overrides)
+        self.sim: Core
         self.snapshots: dict = {}
         self.first_record = 0          # session.records[first_record:] are still to re-fly
         if start is not None:

@@ -182,6 +182,11 @@ class Simulation(CommandQueue):
     def frame_time(self, frame: int) -> float:
         return self.grid.time(frame * self.steps_per_frame)
 
+    def _frame_of_step(self, k: int) -> int:
+        """The event-frame rule (sim_server/core.py): the first frame boundary at or after
+        step point k."""
+        return -(-k // self.steps_per_frame)
+
     # ----- commands ------------------------------------------------------------------------
     def apply_command(self, kind: str, op: str = "set", value_rad: float = 0.0,
                       rate_rad_s: float = 0.0, mode: str = "", id: str = "",
@@ -357,7 +362,8 @@ class Simulation(CommandQueue):
         else:
             self._found_max = True
         out = self.outputs_at(p_t, p_y, p_cmd)
-        self.events.append(Event(kind, self.frame, p_t, out))
+        # the event-frame rule (sim_server/core.py): the first boundary at or after the sample
+        self.events.append(Event(kind, self.frame_at_or_after(p_t), p_t, out))
         self._event_fired(kind)
 
     def _stop(self, reason: str, t_prev: float = 0.0, y_prev=None, cmd_prev=None) -> None:
@@ -492,7 +498,7 @@ class Simulation(CommandQueue):
         aux: dict = {}
         self._f(t, y, self.cmd.as_tuple(), aux)        # one derivative call: Mach at y
         if aux["mach"] < floor:
-            self.events.append(Event("mach_floor", self.frame, t,
+            self.events.append(Event("mach_floor", self.frame_at_or_after(t), t,
                                      {"mach": aux["mach"], "floor": floor,
                                       "alt_ft": self.altitude_ft()}))
 
@@ -501,7 +507,8 @@ class Simulation(CommandQueue):
             return
         self.ended = True
         self.end_reason = reason
-        self.events.append(Event("end", self.frame, self.t_s, {"reason": reason, **data}))
+        self.events.append(Event("end", self._frame_of_step(self.step_index), self.t_s,
+                                 {"reason": reason, **data}))
 
     # ----- outputs -------------------------------------------------------------------------
     def outputs_at(self, t: float, y, cmd) -> dict:

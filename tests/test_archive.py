@@ -1,6 +1,6 @@
-"""Flat snapshots and the simulation archive (sim_server/session/archive.py): every core's
-state is a flat record msgpack carries bit for bit; a session carries one every N sim seconds,
-and rewind, `serve --resume --at T` and `replay --from T` start at the nearest one."""
+"""The simulation archive (sim_server/session/archive.py): a session carries the core's flat
+snapshot (tests/test_core_contract.py checks those on every core) every N sim seconds, and
+rewind, `serve --resume --at T` and `replay --from T` start at the nearest one."""
 import math
 import os
 import time
@@ -12,8 +12,6 @@ from server_harness import REPO, ServerProcess
 from test_cli_run import udoftt
 
 from sim_server import fast_time
-from sim_server.boost import scenario as bs
-from sim_server.boost.simulation import BoostSimulation
 from sim_server.commands import PendingCommand
 from sim_server.plain import plain
 from sim_server.replay import refly_until, verify
@@ -24,54 +22,6 @@ from sim_server.simulation import Simulation
 
 DEG = math.pi / 180.0
 SKIP = {"type", "run_state", "wall_time_s", "speed", "every", "last_command"}
-
-
-def _glider(name, *sets):
-    return Simulation(load_scenario(name, list(sets)))
-
-
-CORES = {
-    # (build, frames before the snapshot, frames after)
-    "glider production": (lambda: _glider("case3"), 18_600, 400),
-    "glider report_12state": (lambda: _glider("s5"), 1_900, 300),
-    "nesc rigid body": (lambda: _glider("nesc06"), 300, 300),
-    "boost": (lambda: BoostSimulation(bs.load("boost01"), frame_rate_hz=100.0), 6_100, 900),
-}
-
-
-def _only_plain(x, where="snapshot"):
-    if isinstance(x, dict):
-        for k, v in x.items():
-            assert isinstance(k, str), f"{where}: key {k!r}"
-            _only_plain(v, f"{where}.{k}")
-    elif isinstance(x, list):
-        for i, v in enumerate(x):
-            _only_plain(v, f"{where}[{i}]")
-    else:
-        assert x is None or isinstance(x, (bool, int, float, str)), f"{where}: {type(x).__name__}"
-
-
-@pytest.mark.parametrize("name", list(CORES))
-def test_snapshot_is_a_flat_record_that_continues_bit_for_bit_in_a_fresh_core(name):
-    build, before, after = CORES[name]
-    a = build()
-    a.schedule_command(a.frame + 5, PendingCommand("bank", "ramp", 10 * DEG, 2 * DEG,
-                                                   id="c1", origin="pilot"))
-    for _ in range(before):
-        a.step_frame()
-    snap = a.snapshot()
-    _only_plain(snap)
-    packed = msgpack.packb(snap, use_bin_type=True)
-    wire = msgpack.unpackb(packed, raw=False)
-    assert msgpack.packb(wire, use_bin_type=True) == packed     # (NaN != NaN: compare bytes)
-    b = build()
-    b.restore(wire, new_epoch=False)
-    assert (b.frame, b.epoch, b.t_s) == (a.frame, a.epoch, a.t_s)
-    for _ in range(after):
-        a.step_frame()
-        b.step_frame()
-        assert msgpack.packb(plain(a.outputs())) == msgpack.packb(plain(b.outputs())), a.frame
-    assert msgpack.packb(a.snapshot()) == msgpack.packb(b.snapshot())
 
 
 def _record_case2(path, every_s=10.0):

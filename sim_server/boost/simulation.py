@@ -116,7 +116,9 @@ class BoostSimulation(CommandQueue):
     def _pull_events(self):
         fev = self.flight.res.events
         for t, kind, detail in fev[self._n_flight_events:]:
-            self.events.append(Event(kind, self.frame, t, {"detail": detail}))
+            # the event-frame rule (sim_server/core.py): the first boundary at or after t
+            k = round(t / self.scenario.dt)
+            self.events.append(Event(kind, -(-k // self.steps_per_frame), t, {"detail": detail}))
         self._n_flight_events = len(fev)
 
     def step_frame(self):
@@ -209,7 +211,8 @@ class BoostSimulation(CommandQueue):
         """Continue from a `snapshot()` record: a fresh flight with the recorded state."""
         fl = self._new_flight()
         f, g, r = d["flight"], d["guidance"], d["result"]
-        fl.y, fl.k, fl.stage, fl.ended, fl.mode = list(f["y"]), f["k"], f["stage"], f["ended"], f["mode"]
+        fl.y, fl.k, fl.stage = list(f["y"]), f["k"], f["stage"]
+        fl.ended, fl.mode = f["ended"], f["mode"]
         fl.manual_cmd, fl.cmd = tuple(f["manual_cmd"]), tuple(f["cmd"])
         fl._no_control_noted = f["no_control_noted"]
         gd = fl.gd
@@ -217,7 +220,8 @@ class BoostSimulation(CommandQueue):
         gd.vgo = None if g["vgo"] is None else tuple(g["vgo"])
         res = fl.res
         res.status, res.reason, res.t_cutoff = r["status"], r["reason"], r["t_cutoff"]
-        res.elements, res.vgo_cutoff, res.state = tuple(r["elements"]), r["vgo_cutoff"], list(r["state"])
+        res.elements, res.vgo_cutoff = tuple(r["elements"]), r["vgo_cutoff"]
+        res.state = list(r["state"])
         res.events = [tuple(e) for e in r["events"]]
         res.max_q = tuple(r["max_q"])
         res.acquisition, res.cutoff_record = plain(r["acquisition"]), plain(r["cutoff_record"])

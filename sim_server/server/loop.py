@@ -20,6 +20,7 @@ import msgpack
 from sim_server import schema
 from sim_server.bus import open_session
 from sim_server.commands import PendingCommand
+from sim_server.core import Core
 from sim_server.server.pacing import Pacer
 from sim_server.server.validate import Rejected, parse_command, parse_control
 from sim_server.session import archive
@@ -62,11 +63,11 @@ class Server:
                  sessions_dir: str = "sessions", state_rate_hz: float = 10.0,
                  exit_at_end: bool = False, record: bool = True, parent: str | None = None,
                  start_paused: bool = False, log=print, stats_dump: str | None = None,
-                 sim: Simulation | None = None, header_extra: dict | None = None,
+                 sim: Core | None = None, header_extra: dict | None = None,
                  snapshot_every_s: float | None = archive.DEFAULT_EVERY_S):
         self.scenario = scenario
         self.doc = doc
-        self.sim = sim if sim is not None else Simulation(scenario)
+        self.sim: Core = sim if sim is not None else Simulation(scenario)
         self.sim_id = sim_id or scenario.name
         self.rate_hz = 1.0 / self.sim.frame_time(1)
         self.pacer = Pacer(self.rate_hz, speed)
@@ -375,7 +376,7 @@ class Server:
                 self._count("commands_rejected")
                 self._reply(query, self._reject_ack(cmd.id, cmd.origin, "the scenario has ended"))
                 continue
-            modes = getattr(sim, "GUIDANCE_MODES", schema.GUIDANCE_MODES)
+            modes = sim.GUIDANCE_MODES
             if cmd.kind == "mode" and cmd.mode not in modes:
                 self._count("commands_rejected")
                 self._reply(query, self._reject_ack(cmd.id, cmd.origin,
