@@ -36,6 +36,8 @@ def key(sim_id: str, suffix: str) -> str:
 
 # name -> (unit or type, meaning). Angles are degrees on the wire (the edge says so).
 STATE_FIELDS = {
+    "type": ("str", "`state`, the first key: the frame's packed bytes are also the session "
+                    "file's state record"),
     "v": ("int", "schema version"),
     "sim_id": ("str", "server id"),
     "scenario": ("str", "scenario name"),
@@ -216,6 +218,16 @@ QBAR_LIMIT_PSF = 500.0
 LOAD_FACTOR_LIMIT_G = 5.0
 
 
+# what changed on the wire, newest first: (schema version, what)
+WIRE_CHANGES = (
+    (1, "state frames carry `type` = `state` as their first key: a frame is observed and "
+        "packed once, and the same bytes go to Zenoh and into the session file (observe once, "
+        "encode once). The status's static fields (title, vehicle, model options, endpoints, "
+        "versions) are built once per server. Additive: no field changed, so the schema "
+        "version stays 1."),
+)
+
+
 def protocol_markdown() -> str:
     def table(fields: dict) -> list[str]:
         rows = ["| field | unit / type | meaning |", "|---|---|---|"]
@@ -247,6 +259,7 @@ def protocol_markdown() -> str:
     out += ["", "## Events (`events`)", ""] + table(EVENT_FIELDS)
     out += ["", "| kind | meaning |", "|---|---|"] + [f"| `{k}` | {m} |" for k, m in EVENT_KINDS.items()]
     out += ["", "## Status (`status`, queryable)", ""] + table(STATUS_FIELDS)
+    out += ["", "## Changes", ""] + [f"- schema version {v}: {what}" for v, what in WIRE_CHANGES]
     return "\n".join(out) + "\n"
 
 

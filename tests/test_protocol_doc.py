@@ -16,6 +16,6 @@ def test_state_frames_carry_exactly_the_schema_fields():
     from sim_server.simulation import Simulation
 
     out = Simulation(load_scenario("case3")).outputs()
-    server_added = {"v", "sim_id", "scenario", "wall_time_s", "speed", "every", "run_state",
-                    "last_command"}
+    server_added = {"type", "v", "sim_id", "scenario", "wall_time_s", "speed", "every",
+                    "run_state", "last_command"}
     assert set(out) | server_added == set(schema.STATE_FIELDS)

@@ -111,6 +111,14 @@ class Server:
                 # a resumed core's history is in the parent's file, not this one
                 self.writer.sync_after_reset(self.sim)
         self._update_every()
+        self._packer = msgpack.Packer(use_bin_type=True)
+        self._status_static = {
+            "v": schema.SCHEMA_VERSION, "sim_id": self.sim_id, "scenario": scenario.name,
+            "title": scenario.title, "vehicle": self.vehicle,
+            "model_options": _plain(asdict(scenario.model)), "rate_hz": self.rate_hz,
+            "dt_s": scenario.integration.dt_s, "session_file": self.session_path or "",
+            "software_version": __version__, "endpoints": list(self.listen),
+        }
 
     # ----- Zenoh -------------------------------------------------------------------------
     def open(self) -> None:
@@ -272,38 +280,53 @@ class Server:
         return {"run_state": self.run_state, "speed": self._speed_value(), "every": self.every}
 
     def _after_frame(self) -> None:
+        """Observe once, encode once: a frame that is published or recorded (or both) gets
+        its outputs computed once and packed once; the session record is the same bytes as
+        the Zenoh state frame."""
         sim = self.sim
-        out = None
-        if sim.frame % self.every == 0 or sim.ended:
-            out = self._publish_frame()
+        publish = sim.frame % self.every == 0 or sim.ended
+        record = self.writer is not None and self.writer.wants_state(sim)
+        packed = None
+        if publish or record:
+            out = sim.outputs()
+            packed = self._pack_state(out)
+            if publish:
+                self._put_state(out, packed)
         if self.writer is not None:
-            # the outputs are the costly part of a frame: computed once for both
-            self.writer.after_frame(sim, self._state_extra(), out)
+            self.writer.after_frame(sim, self._state_extra(), packed=packed if record else None)
         self._publish_core_events()
+
+    def _pack_state(self, out: dict) -> bytes:
+        """The one encoding of a state frame: what `state` carries and what the session
+        records (its `type` first, as every session record; docs/protocol.md)."""
+        sim = self.sim
+        # the core knows when it ended, before the loop's run_state catches up
+        run_state = "ended" if sim.ended else self.run_state
+        return self._packer.pack({"type": "state", "v": schema.SCHEMA_VERSION,
+                                  "sim_id": self.sim_id, "scenario": self.scenario.name, **out,
+                                  "wall_time_s": time.time(), "speed": self._speed_value(),
+                                  "every": self.every, "run_state": run_state,
+                                  "last_command": sim.last_command})
+
+    def _put_state(self, out: dict, packed: bytes) -> None:
+        self._check_limits(out)
+        self.pub_state.put(packed)
+        self._publish_status()
 
     def _publish_frame(self, force: bool = False) -> dict:
         """Publish the state of this frame boundary; returns its outputs (not modified)."""
-        sim = self.sim
-        out = sim.outputs()
-        self._check_limits(out)
-        msg = {"v": schema.SCHEMA_VERSION, "sim_id": self.sim_id, "scenario": self.scenario.name,
-               **out, "wall_time_s": time.time(), "speed": self._speed_value(),
-               "every": self.every, "run_state": self.run_state,
-               "last_command": sim.last_command}
-        self.pub_state.put(msgpack.packb(_plain(msg), use_bin_type=True))
-        self._publish_status(out)
+        out = self.sim.outputs()
+        self._put_state(out, self._pack_state(out))
         return out
 
-    def _publish_status(self, out: dict | None = None) -> None:
+    def _publish_status(self) -> None:
+        """The status: what never changes during a session is built once (`_status_static`)."""
         sim = self.sim
         self._status = {
-            "v": schema.SCHEMA_VERSION, "sim_id": self.sim_id, "scenario": self.scenario.name,
-            "title": self.scenario.title, "vehicle": self.vehicle, "model_options": _plain(asdict(self.scenario.model)),
+            **self._status_static,
             "t_s": sim.t_s, "frame": sim.frame, "epoch": sim.epoch, "speed": self._speed_value(),
-            "run_state": self.run_state, "rate_hz": self.rate_hz,
-            "dt_s": self.scenario.integration.dt_s, "every": self.every,
-            "session_file": self.session_path or "", "software_version": __version__,
-            "endpoints": list(self.listen), "snapshots": sorted(self._snapshots),
+            "run_state": self.run_state, "every": self.every,
+            "snapshots": sorted(self._snapshots),
         }
 
     def _publish_stats(self) -> None:

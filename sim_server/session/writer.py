@@ -74,12 +74,23 @@ class SessionWriter:
         os.fsync(self._fh.fileno())
         self._last_flush = time.monotonic()
 
-    def write_state(self, sim, extra: dict | None = None, out: dict | None = None) -> None:
-        """`out`: this frame's sim.outputs() when the driver already has them."""
+    def wants_state(self, sim) -> bool:
+        """Whether `after_frame` will record this frame's state."""
+        return ((sim.frame % self.state_every_frames == 0 or sim.ended)
+                and (sim.epoch, sim.frame) != self._last_state_key)
+
+    def write_state(self, sim, extra: dict | None = None, out: dict | None = None,
+                    packed: bytes | None = None) -> None:
+        """`out`: this frame's sim.outputs() when the driver already has them; `packed`: the
+        state record already encoded by the driver (the server's Zenoh frame, type first)."""
         key = (sim.epoch, sim.frame)
         if key == self._last_state_key:
             return
         self._last_state_key = key
+        if packed is not None:
+            self._fh.write(packed)
+            self.records += 1
+            return
         rec = {"type": "state", **_plain(sim.outputs() if out is None else out)}
         if extra:
             rec.update(extra)
@@ -101,7 +112,8 @@ class SessionWriter:
         self.write({"type": "control", "action": action, "frame": frame, "epoch": epoch,
                     "data": _plain(data or {})})
 
-    def after_frame(self, sim, extra: dict | None = None, out: dict | None = None) -> None:
+    def after_frame(self, sim, extra: dict | None = None, out: dict | None = None,
+                    packed: bytes | None = None) -> None:
         """Record what the frame produced: applied commands, events, and the state at its rate."""
         applied = sim.applied
         while self._n_commands < len(applied):
@@ -116,7 +128,7 @@ class SessionWriter:
             self.write({"type": "event", "epoch": sim.epoch, **_plain(e.to_record())})
             self._n_events += 1
         if sim.frame % self.state_every_frames == 0 or sim.ended:
-            self.write_state(sim, extra, out)
+            self.write_state(sim, extra, out, packed)
         n = self.snapshot_every_frames
         if n and sim.frame % n == 0 and sim.frame > 0 and not sim.ended:
             self.write_snapshot(sim)
