@@ -55,14 +55,17 @@ def test_rewind_to_2900_s_starts_at_the_archive_in_under_a_second(case2_session)
     snaps = s.of_type("snapshot")
     frames = [r["frame"] for r in snaps]
     assert frames == list(range(1000, frames[-1] + 1, 1000)) and frames[-1] >= 300_000
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     sim = refly_until(read_session(case2_session, states=False), 2900.0)   # as serve --resume
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     assert sim.frame == 290_000
-    # started from the archive record at 2,890 s: 1,000 frames flown, not 290,000
+    # started from the archive record at 2,890 s: 1,000 frames flown, not 290,000 (the
+    # deterministic half of "under a second")
     assert sim.applied == [] and sim.step_index == 290_000
-    print(f"rewind to 2,900 s: {wall:.3f} s wall (reading the file included)")
-    assert wall < 1.0
+    print(f"rewind to 2,900 s: {wall:.3f} s wall, {cpu:.3f} s CPU (reading the file included)")
+    # the CPU it costs, reading included; the wall time is about the same on an idle machine
+    # (0.17-0.3 s measured) but not on one shared by many test runs (1.2 s at load 18)
+    assert cpu < 1.0
     # the resumed flight equals the original, bit for bit, to the end
     recorded = {r["frame"]: {k: v for k, v in r.items() if k not in SKIP}
                 for r in s.of_type("state") if r["frame"] >= 290_000}
