@@ -24,7 +24,7 @@ import time
 from instruments import blueprint as bp
 from instruments import boost_views as bv
 from instruments import groundtrack, live_rate
-from instruments.panel import tick_index
+from instruments.ticks import tick_index
 from sim_server.boost import orbital
 
 MARKER_EVENTS = ("staging", "perigee_radius_reached")
@@ -314,3 +314,8 @@ def from_source(source, records=None, **kw) -> BoostPanel:
                 and r.get("alt_ft") is not None]
         h_max = max(alts) if alts else None
     return BoostPanel(source.scenario, h_max_flown_ft=h_max, **kw)
+
+
+def live(source, **kw) -> BoostPanel:
+    """A BoostPanel for a live server's source."""
+    return BoostPanel(source.scenario, **kw)

@@ -27,14 +27,10 @@ from instruments import blueprint as bp
 from instruments import corridor, geo, live_rate, prediction, views
 from instruments.models import FlightModel
 from instruments.predictor import NMI_FT
+from instruments.ticks import tick_index
 
 SERIES_FIELDS = sorted({k for _t, items in bp.SERIES.values() for _n, k, _c in items} |
                        {k for items in bp.ANGLES.values() for _n, k, _c in items})
-
-
-def tick_index(t_s: float, every_s: float) -> int:
-    """Which interval of `every_s` seconds sim time t_s falls in (robust to float noise)."""
-    return int(math.floor(t_s / every_s + 1e-9))
 
 
 class Panel:
@@ -227,9 +223,20 @@ class Panel:
             self.worker.close()
 
 
-def is_boost(source) -> bool:
-    from sim_server import schema
-    return getattr(source, "vehicle", None) == schema.VEHICLE_BOOST
+def vehicle_of(source):
+    """The vehicle (sim_server/vehicles.py) a source flies; it names the panel."""
+    from sim_server import vehicles
+    return vehicles.by_id(getattr(source, "vehicle", None)) or vehicles.GLIDER
+
+
+def glider_panel_for_session(source, records=None, *, predict, predict_every_s, display_every_s,
+                             log=print) -> "Panel":
+    return Panel(source.scenario, predict=predict, predict_every_s=predict_every_s or 60.0,
+                 display_every_s=display_every_s, log=log)
+
+
+def glider_panel_live(source, *, predict, predict_every_s, log=print) -> "Panel":
+    return Panel(source.scenario, predict=predict, predict_every_s=predict_every_s or 3.0, log=log)
 
 
 def run_session(source, sinks, *, predict_every_s: float | None, display_every_s: float,
@@ -240,15 +247,10 @@ def run_session(source, sinks, *, predict_every_s: float | None, display_every_s
     records = source.records
     if until_s is not None:
         records = [r for r in records if float(r.get("t_s", 0.0)) <= until_s + 1e-9]
-    if is_boost(source):
-        from instruments import boost_panel
-        panel = boost_panel.from_source(source, records, predict="inline" if predict else "off",
-                                        predict_every_s=predict_every_s,
-                                        display_every_s=display_every_s, log=log)
-    else:
-        panel = Panel(source.scenario, predict="inline" if predict else "off",
-                      predict_every_s=predict_every_s or 60.0, display_every_s=display_every_s,
-                      log=log)
+    panel = vehicle_of(source).call("panel_for_session", source, records,
+                                  predict="inline" if predict else "off",
+                                  predict_every_s=predict_every_s,
+                                  display_every_s=display_every_s, log=log)
     sinks.attach(panel.blueprint())
     panel.log_static()
     panel.ingest_session(records)
@@ -275,13 +277,8 @@ def run_live(source, sinks, *, predict_every_s: float | None, tick_hz: float = 2
              log=print):
     """predict_every_s None: the vehicle's default (glider 3 s, boost 1 s of wall time)."""
     recording = live_rate.recording(bp.APP_ID, f"live-{source.sim_id}-{int(time.time())}")
-    if is_boost(source):
-        from instruments import boost_panel
-        panel = boost_panel.BoostPanel(source.scenario, predict="worker" if predict else "off",
-                                       predict_every_s=predict_every_s, log=log)
-    else:
-        panel = Panel(source.scenario, predict="worker" if predict else "off",
-                      predict_every_s=predict_every_s or 3.0, log=log)
+    panel = vehicle_of(source).call("panel_live", source, predict="worker" if predict else "off",
+                                  predict_every_s=predict_every_s, log=log)
     sinks.attach(panel.blueprint())
     panel.log_static()
     stop = StopFlag()

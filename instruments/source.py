@@ -36,14 +36,13 @@ def scenario_from_session_header(header: dict, origin: str):
 def header_vehicle(header: dict) -> str:
     """Which vehicle a session flew: the header says (newer files); a boost document says so
     too (its [scenario] kind)."""
-    v = header.get("vehicle")
-    if v:
-        return str(v)
-    doc = header.get("scenario_doc")
-    if isinstance(doc, dict) and isinstance(doc.get("scenario"), dict) \
-            and doc["scenario"].get("kind") == "boost":
-        return schema.VEHICLE_BOOST
-    return schema.VEHICLE_GLIDER
+    from sim_server import vehicles
+    from sim_server.session.format import SessionError
+
+    try:
+        return vehicles.for_header(header).id
+    except SessionError as e:
+        raise UserError(str(e)) from None
 
 
 def boost_scenario_from_session_header(header: dict, origin: str):
@@ -79,10 +78,8 @@ class SessionSource:
             raise UserError(str(e)) from None
         self.path = path
         self.vehicle = header_vehicle(self.session.header)
-        if self.vehicle == schema.VEHICLE_BOOST:
-            self.scenario = boost_scenario_from_session_header(self.session.header, path)
-        else:
-            self.scenario = scenario_from_session_header(self.session.header, path)
+        self.scenario = _vehicle(self.vehicle).call("panel_scenario_from_header",
+                                                    self.session.header, path)
         self.records = [r for r in self.session.records if r.get("type") in ("state", "event")]
         self.torn_bytes = self.session.torn_bytes
 
@@ -126,17 +123,30 @@ def find_server(z, sim_id: str | None, timeout: float = 3.0) -> dict:
     return next(iter(found.values()))
 
 
+def _vehicle(vehicle_id):
+    from sim_server import vehicles
+    v = vehicles.by_id(vehicle_id)
+    if v is None:
+        raise UserError(f"vehicle {vehicle_id!r}: this build flies "
+                        f"{', '.join(x.id for x in vehicles.VEHICLES)}")
+    return v
+
+
 def scenario_for_status(status: dict, scenario_arg: str | None = None):
-    """The scenario a live server flies: from --scenario, else from its session file's header
-    (exact, with any --set the server was given), else the shipped scenario of that name with the
+    """The scenario a live server flies, rebuilt by its vehicle (sim_server/vehicles.py)."""
+    return _vehicle(status.get("vehicle") or schema.VEHICLE_GLIDER).call(
+        "panel_scenario_for_status", status, scenario_arg)
+
+
+def glider_scenario_for_status(status: dict, scenario_arg: str | None = None):
+    """A live glider's scenario: from --scenario, else from its session file's header (exact,
+    with any --set the server was given), else the shipped scenario of that name with the
     server's model options."""
     from dataclasses import replace
 
     from sim_server.scenario.loader import ScenarioError, load_scenario
     from sim_server.scenario.model import ModelOptions, WindModel
 
-    if status.get("vehicle") == schema.VEHICLE_BOOST:
-        return boost_scenario_for_status(status, scenario_arg)
     if scenario_arg:
         try:
             return load_scenario(scenario_arg)

@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from sim_server import schema
 from sim_server.boost.serving import BoostModelOptions
 from sim_server.commands import PendingCommand
 from sim_server.core import Core
@@ -54,34 +53,38 @@ def _apply_overrides(doc: dict, overrides) -> dict:
         raise SessionError(str(e)) from None
 
 
-def is_boost_session(session: Session) -> bool:
-    return session.header.get("vehicle") == schema.VEHICLE_BOOST
-
-
 def scenario_and_core(session: Session, overrides=()):
-    """(scenario, a fresh stepping core) rebuilt from a session's header: the re-entry
-    Simulation, or for a boost (header vehicle martinsen_1968) the BoostSimulation at the
-    recorded frame rate. The scenario is what the server was given: for a boost, its face
+    """(scenario, a fresh stepping core) rebuilt from a session's header by its vehicle
+    (sim_server/vehicles.py). The scenario is what the server was given: for a boost, its face
     (sim_server.boost.serving.ServedBoost)."""
+    from sim_server import vehicles
+
     doc = session.header.get("scenario_doc")
     if not isinstance(doc, dict):
         raise SessionError(f"{session.path}: the header carries no scenario document")
     doc = _apply_overrides(doc, overrides)
-    text = session.header.get("scenario_text") or ""
-    if is_boost_session(session):
-        from sim_server.boost.scenario import BoostScenarioError
-        from sim_server.boost.serving import boost_from_document
-        from sim_server.boost.simulation import BoostSimulation
+    return vehicles.for_header(session.header).call("from_session", session, doc)
 
-        try:
-            face, scn = boost_from_document(doc, text, session.header.get("scenario_path") or "",
-                                            session.header.get("frame_rate_hz"),
-                                            origin=f"{session.path}: recorded scenario")
-            return face, BoostSimulation(scn, frame_rate_hz=face.integration.frame_rate_hz)
-        except (BoostScenarioError, ValueError) as e:
-            raise SessionError(str(e)) from None
-    sc = scenario_from_dict(doc, session.path, source_text=text)
+
+def glider_from_session(session: Session, doc: dict):
+    sc = scenario_from_dict(doc, session.path, source_text=session.header.get("scenario_text") or "")
     return sc, Simulation(sc)
+
+
+def boost_from_session(session: Session, doc: dict):
+    """The boost's face and BoostSimulation at the recorded frame rate."""
+    from sim_server.boost.scenario import BoostScenarioError
+    from sim_server.boost.serving import boost_from_document
+    from sim_server.boost.simulation import BoostSimulation
+
+    try:
+        face, scn = boost_from_document(doc, session.header.get("scenario_text") or "",
+                                        session.header.get("scenario_path") or "",
+                                        session.header.get("frame_rate_hz"),
+                                        origin=f"{session.path}: recorded scenario")
+        return face, BoostSimulation(scn, frame_rate_hz=face.integration.frame_rate_hz)
+    except (BoostScenarioError, ValueError) as e:
+        raise SessionError(str(e)) from None
 
 
 def scenario_of(session: Session, overrides=()):

@@ -34,6 +34,8 @@ class Vehicle:
     from_session: str             # (session, doc) -> (scenario face, core)
     panel_for_session: str        # (source, records, **kw) -> panel
     panel_live: str               # (source, **kw) -> panel
+    panel_scenario_from_header: str   # (session header, origin) -> the panel's scenario
+    panel_scenario_for_status: str    # (a live server's status, --scenario) -> its scenario
 
     def recognises(self, doc) -> bool:
         kind = doc.get("scenario", {}).get("kind") if isinstance(doc, dict) else None
@@ -50,7 +52,9 @@ GLIDER = Vehicle(
     run="sim_server.cli.run_cmd:run_glider", serve="sim_server.cli.serve_cmd:serve_glider",
     from_session="sim_server.replay:glider_from_session",
     panel_for_session="instruments.panel:glider_panel_for_session",
-    panel_live="instruments.panel:glider_panel_live")
+    panel_live="instruments.panel:glider_panel_live",
+    panel_scenario_from_header="instruments.source:scenario_from_session_header",
+    panel_scenario_for_status="instruments.source:glider_scenario_for_status")
 
 BOOST = Vehicle(
     id=schema.VEHICLE_BOOST, label="boost to orbit (Martinsen 1968)",
@@ -58,7 +62,9 @@ BOOST = Vehicle(
     run="sim_server.cli.boost_run:run_boost_args", serve="sim_server.cli.serve_cmd:serve_boost",
     from_session="sim_server.replay:boost_from_session",
     panel_for_session="instruments.boost_panel:from_source",
-    panel_live="instruments.boost_panel:BoostPanel")
+    panel_live="instruments.boost_panel:live",
+    panel_scenario_from_header="instruments.source:boost_scenario_from_session_header",
+    panel_scenario_for_status="instruments.source:boost_scenario_for_status")
 
 VEHICLES = (GLIDER, BOOST)
 

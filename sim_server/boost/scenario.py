@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 from sim_server.boost import orbital
 from sim_server.boost.flight import fly
+from sim_server.suggest import did_you_mean
 from sim_server.units import parse_quantity
 
 _TABLES = {
@@ -80,10 +81,16 @@ def is_boost_document(doc):
 def from_dict(doc, origin="<dict>"):
     for tname, table in doc.items():
         if tname not in _TABLES:
-            raise BoostScenarioError(f"{origin}: unknown table [{tname}]")
+            raise BoostScenarioError(f"{origin}: unknown table [{tname}]"
+                                     f"{did_you_mean(tname, _TABLES)} (known tables: "
+                                     f"{', '.join(_TABLES)})")
+        if not isinstance(table, dict):
+            raise BoostScenarioError(f"{origin}: {tname}: expected a table, got {table!r}")
         for key in table:
             if key not in _TABLES[tname]:
-                raise BoostScenarioError(f"{origin}: unknown key {tname}.{key}")
+                raise BoostScenarioError(f"{origin}: unknown key {tname}.{key}"
+                                         f"{did_you_mean(key, _TABLES[tname])} (known keys: "
+                                         f"{', '.join(_TABLES[tname])})")
 
     def q(tname, key, dim, default=None):
         v = doc.get(tname, {}).get(key)

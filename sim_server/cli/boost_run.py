@@ -2,20 +2,19 @@
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 
 
-def is_boost(name_or_path: str) -> bool:
-    from sim_server.boost.scenario import is_boost_document
-    from sim_server.scenario.loader import ScenarioError, resolve_scenario_path
+def run_boost_args(args) -> int:
+    """`udoftt run` for a boost scenario (sim_server/vehicles.py)."""
+    from sim_server.cli.errors import UserError
 
-    try:
-        path = resolve_scenario_path(name_or_path)
-        with open(path, "rb") as fh:
-            return is_boost_document(tomllib.load(fh))
-    except (ScenarioError, OSError, tomllib.TOMLDecodeError):
-        return False          # the general loader reports it properly
+    if args.dt is not None:
+        raise UserError(f"{args.scenario}: a boost scenario takes no --dt; use "
+                        "--set integration.dt=\"0.005 s\"")
+    if args.every <= 0 or not math.isfinite(args.every):
+        raise UserError(f"--every: expected a positive number of seconds, got {args.every}")
+    return run_boost(args.scenario, getattr(args, "script", None), args.out, args.every, args.set)
 
 
 def run_boost(name_or_path: str, script_path: str | None = None, out: str | None = None,
@@ -76,7 +75,7 @@ def _fly_core(face, sim, script, out, every_s):
     """(BoostResult, printable events) of a flight through BoostSimulation, with the script
     fed at frame boundaries and the session or CSV written as it flies."""
     from sim_server import schema
-    from sim_server.cli.run_cmd import fly_to_outputs
+    from sim_server.cli.run_outputs import fly_to_outputs
 
     fly_to_outputs(sim, face, face.doc, out, script, every_s, lambda s: _csv_row(s.outputs()),
                    header_extra={"vehicle": schema.VEHICLE_BOOST})

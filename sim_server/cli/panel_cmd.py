@@ -84,7 +84,7 @@ def panel(args) -> int:
     from instruments.models import FlightModel
 
     def check_vehicle(src, where):
-        if panel_mod.is_boost(src):         # no glider corridor: the boost panel needs none
+        if not panel_mod.vehicle_of(src).glider_limits:   # no h-V corridor: the panel needs none
             return
         scenario = src.scenario
         try:

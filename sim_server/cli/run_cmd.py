@@ -4,7 +4,6 @@ from __future__ import annotations
 import math
 import sys
 
-from sim_server import fast_time
 from sim_server.scenario.loader import load_scenario, resolved_document
 from sim_server.scenario.model import GenericVehicle
 from sim_server.simulation import Simulation
@@ -79,43 +78,16 @@ def _csv_row(sim: Simulation) -> dict:
     return row
 
 
-def fly_to_outputs(sim, scenario, doc, out, script, every_s, row, header_extra=None) -> None:
-    """Fly a core in fast time (sim_server.fast_time) with `--out`: a session when it ends in
-    .msgpack (header from `scenario`, `doc` and `header_extra`), else rows `row(sim)` every
-    `every_s` written as CSV. A file that cannot be written is exit 3."""
-    from sim_server.cli.errors import UserError
-
-    recorder = None
-    if out and out.endswith(".msgpack"):
-        from sim_server.session.writer import SessionWriter
-        try:
-            recorder = SessionWriter.create(out, scenario, sim, driver="run", doc=doc,
-                                            extra=header_extra)
-        except OSError as e:
-            raise UserError(f"--out {out}: {e.strerror}", code=3) from None
-    rows: list[dict] = []
-    sample = (lambda s: rows.append(row(s))) if out and out.endswith(".csv") else None
-    fast_time.fly(sim, script=script, recorder=recorder, sample=sample, every_s=every_s,
-                  warn=lambda m: print(m, file=sys.stderr))
-    if rows:
-        try:
-            fast_time.write_csv(out, rows)
-        except OSError as e:
-            raise UserError(f"--out {out}: {e.strerror}", code=3) from None
-
-
 def run(args) -> int:
-    from sim_server.cli.errors import UserError
-    from sim_server.cli.boost_run import is_boost, run_boost
+    from sim_server import vehicles
 
-    if is_boost(args.scenario):
-        if args.dt is not None:
-            raise UserError(f"{args.scenario}: a boost scenario takes no --dt; use "
-                            "--set integration.dt=\"0.005 s\"")
-        if args.every <= 0 or not math.isfinite(args.every):
-            raise UserError(f"--every: expected a positive number of seconds, got {args.every}")
-        return run_boost(args.scenario, getattr(args, "script", None), args.out, args.every,
-                         args.set)
+    return vehicles.for_scenario(args.scenario).call("run", args)
+
+
+def run_glider(args) -> int:
+    """`udoftt run` for the re-entry glider (and the NESC rigid body)."""
+    from sim_server.cli.errors import UserError
+    from sim_server.cli.run_outputs import fly_to_outputs
 
     overrides = list(args.set)
     if args.dt is not None:

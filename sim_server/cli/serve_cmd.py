@@ -72,17 +72,22 @@ def _speed(text: str):
 
 def serve(args) -> int:
     from sim_server.cli.errors import UserError
-    from sim_server.scenario.loader import load_scenario, resolved_document
-    from sim_server.server.loop import Server
 
     speed = _speed(args.speed)
     if not (math.isfinite(args.snapshot_every) and args.snapshot_every >= 0.0):
         raise UserError(f"--snapshot-every: expected sim seconds >= 0, got {args.snapshot_every}")
     if args.resume:
         return _serve_resumed(args, speed)
-    from sim_server.cli.boost_run import is_boost
-    if is_boost(args.scenario):
-        return _serve_boost(args, speed)
+    from sim_server import vehicles
+    return vehicles.for_scenario(args.scenario).call("serve", args, speed)
+
+
+def serve_glider(args, speed) -> int:
+    """`udoftt serve` for the re-entry glider."""
+    from sim_server.cli.errors import UserError
+    from sim_server.scenario.loader import load_scenario, resolved_document
+    from sim_server.server.loop import Server
+
     overrides = list(args.set)
     if args.rate is not None:
         if not (math.isfinite(args.rate) and 50.0 <= args.rate <= 100.0):
@@ -139,7 +144,8 @@ def _open_and_serve(args, make_server, banner) -> int:
 def _serve_resumed(args, speed) -> int:
     """`serve --resume FILE --at T`: the instructor's back-up-and-try-again."""
     from sim_server.cli.errors import UserError
-    from sim_server.replay import is_boost_session, refly_until, scenario_of
+    from sim_server import vehicles
+    from sim_server.replay import refly_until, scenario_of
     from sim_server.scenario.loader import ScenarioError
     from sim_server.server.loop import Server
     from sim_server.session.format import SessionError
@@ -155,12 +161,11 @@ def _serve_resumed(args, speed) -> int:
                             "(give its name or -)")
         scenario = scenario_of(parent)
         sim = refly_until(parent, args.at)
+        vehicle = vehicles.for_header(parent.header)
     except (SessionError, ScenarioError) as e:
         raise UserError(str(e)) from None
     # every core's snapshot is a flat record: the new session starts from it
-    start = {"start_snapshot": sim.snapshot()}
-    if is_boost_session(parent):
-        start["vehicle"] = schema.VEHICLE_BOOST
+    start = {"start_snapshot": sim.snapshot(), "vehicle": vehicle.id}
     listen = args.listen or [schema.DEFAULT_ENDPOINT]
     sim_id = args.id or parent.header.get("sim_id") or scenario.name
     return _open_and_serve(
@@ -176,7 +181,7 @@ def _serve_resumed(args, speed) -> int:
                     f"{', '.join(listen)}; session {srv.session_path or '(not recorded)'}")
 
 
-def _serve_boost(args, speed) -> int:
+def serve_boost(args, speed) -> int:
     """`udoftt serve boostNN`: Martinsen's boost in real time (auto guidance; a console can take
     over with mode manual and alpha/beta/bank commands, or abort)."""
     from sim_server.boost.scenario import BoostScenarioError

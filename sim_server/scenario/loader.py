@@ -48,6 +48,7 @@ from sim_server.scenario.model import (
     StopConditions,
     WindModel,
 )
+from sim_server.suggest import did_you_mean
 from sim_server.units import UNITS, QuantityError, parse_quantity
 
 __all__ = [
@@ -184,11 +185,6 @@ def _fmt_limit(x: float) -> str:
     if float(x).is_integer():
         return f"{int(x):,}"
     return repr(x)
-
-
-def _did_you_mean(word: str, choices: Iterable[str]) -> str:
-    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
-    return f'; did you mean "{close[0]}"?' if close else ""
 
 
 def _choices(choices: Sequence[str]) -> str:
@@ -480,7 +476,7 @@ def _apply_overrides(doc: dict, overrides: Iterable[str], origin: _Origin) -> No
 
 def _check_override_key(doc: dict, parts: tuple, top: str, key: str) -> None:
     def unknown(table: tuple, name: Any, known: Sequence[str]) -> ScenarioError:
-        hint = _did_you_mean(str(name), known)
+        hint = did_you_mean(str(name), known)
         return ScenarioError(top, key, f"unknown key {_show(str(name))} in {_table_name(table)} "
                                        f"given to --set{hint} (known keys: {', '.join(known)})")
 
@@ -570,7 +566,7 @@ class _Builder:
     def check_keys(self, table: dict, path: tuple, known: Sequence[str]) -> None:
         for key in table:
             if key not in known:
-                hint = _did_you_mean(key, known)
+                hint = did_you_mean(key, known)
                 self.fail(path + (key,), f"unknown key {_show(key)} in {_table_name(path)}{hint} "
                                          f"(known keys: {', '.join(known)})")
 
@@ -691,7 +687,7 @@ class _Builder:
 
     def one_of(self, value: Any, path: tuple, choices: Sequence[str]) -> str:
         if not isinstance(value, str) or value not in choices:
-            extra = _did_you_mean(value, choices) if isinstance(value, str) else ""
+            extra = did_you_mean(value, choices) if isinstance(value, str) else ""
             self.fail(path, f"expected one of {_choices(choices)}, got {_show(value)}{extra}")
         return value
 
@@ -863,7 +859,7 @@ class _Builder:
                 if key in keys:
                     self.fail(path + (key,), f"applies to {selector} = \"{other}\" only, got "
                                              f"{selector} = {_show(kind)}")
-            hint = _did_you_mean(key, own)
+            hint = did_you_mean(key, own)
             self.fail(path + (key,), f"unknown key {_show(key)} in {_table_name(path)}{hint} "
                                      f"(known keys: {', '.join(own)})")
         return value

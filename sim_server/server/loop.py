@@ -17,7 +17,7 @@ from dataclasses import asdict
 
 import msgpack
 
-from sim_server import schema
+from sim_server import schema, vehicles
 from sim_server.bus import open_session
 from sim_server.commands import PendingCommand
 from sim_server.core import Core
@@ -74,6 +74,7 @@ class Server:
         self.listen, self.connect = tuple(listen), tuple(connect)
         self.exit_at_end = exit_at_end
         self.vehicle = (header_extra or {}).get("vehicle", schema.VEHICLE_GLIDER)
+        self._glider_limits = vehicles.by_id(self.vehicle).glider_limits
         self.log = log
         self.run_state = "paused" if start_paused else "running"
         self._stop = threading.Event()
@@ -373,7 +374,7 @@ class Server:
             self._events_sent += 1
 
     def _check_limits(self, out: dict) -> None:
-        if self.vehicle != schema.VEHICLE_GLIDER:
+        if not self._glider_limits:
             return                # the h-V diagram's limits (docs/model/reentry.md 11.1) are the glider's
         for kind, value, limit in (("limit_heating", out.get("heat_btu_ft2_s"), schema.HEATING_LIMIT_BTU_FT2_S),
                                    ("limit_qbar", out.get("qbar_psf"), schema.QBAR_LIMIT_PSF),
