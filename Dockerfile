@@ -1,7 +1,9 @@
 # udoftt: the simulator server, consoles and panel in one image.
 # Build and run it as README.md's "Docker" section says (CI runs those lines: .ci/docker.py).
 # Inside a container the services must bind all interfaces to be reachable through the
-# published ports; outside one, udoftt binds loopback only by default.
+# published ports; outside one, udoftt binds loopback only by default. The README's run lines
+# publish the ports on the host's 127.0.0.1: the demo's bus has no TLS and no authentication
+# (docs/remote.md sets up a secured room).
 #
 # The base is any image with Python >= 3.11 and its venv module: by default the public
 # python:3.11-slim; CI builds this same file on a Debian bookworm base made from Debian's own
@@ -44,4 +46,7 @@ USER udoftt
 WORKDIR /home/udoftt
 # Zenoh, rerun gRPC, rerun web viewer
 EXPOSE 7447 9876 9090
-CMD ["udoftt", "demo", "--listen", "tcp/0.0.0.0:7447", "--web-bind", "0.0.0.0"]
+# --insecure: udoftt refuses to listen beyond loopback without TLS and authentication; inside
+# the container 0.0.0.0 is the only way to reach the published port, and the run lines above
+# publish it on the host's loopback only
+CMD ["udoftt", "demo", "--listen", "tcp/0.0.0.0:7447", "--web-bind", "0.0.0.0", "--insecure"]

@@ -193,13 +193,15 @@ class ZenohSource:
     """Live state and events of one server."""
 
     def __init__(self, connect: str | None, sim_id: str | None, scenario_arg: str | None = None,
-                 ring: int = STATE_RING):
+                 ring: int = STATE_RING, security=None):
         import zenoh
 
         from sim_server.bus import BusError, client_session
         try:
-            self.z = client_session(connect)
+            self.z = client_session(connect, security=security)
         except BusError as e:
+            if e.code == 2:
+                raise UserError(f"--connect: {e}", 2) from None
             raise UserError(f"--connect: {e}", 3) from None
         self.status = find_server(self.z, sim_id)
         self.sim_id = self.status["sim_id"]
@@ -211,8 +213,10 @@ class ZenohSource:
                                                    zenoh.handlers.RingChannel(ring))
         self.event_sub = self.z.declare_subscriber(schema.key(self.sim_id, "events"),
                                                    self._on_event)
+        # an authenticated panel may declare only its own name's token (access_control.py)
+        me = (security.identity if security is not None else None) or f"panel-{os.getpid()}"
         self.token = self.z.liveliness().declare_token(
-            schema.key(self.sim_id, f"alive/client/panel-{os.getpid()}"))
+            schema.key(self.sim_id, f"alive/client/{me}"))
 
     def _on_event(self, sample) -> None:
         m = _decode(sample)

@@ -141,6 +141,8 @@ class Console:
                               "space wings level, p pause, +/- speed, r reset, q quit, ? help"])
         if self.pilot.quit:
             return False
+        if self.player is not None and self.player.denied and self.exit_at_end:
+            return False
         if self.exit_at_end and self.ended:
             if self.player is not None and not self.player.done:
                 self.display.message("script: the scenario ended before the rest of the script "
@@ -161,4 +163,6 @@ class Console:
             else:
                 nxt = time.monotonic()
         self.display.close()
+        if self.player is not None and self.player.denied:
+            return 3                    # the script could not be flown: not permitted
         return 0

@@ -65,12 +65,17 @@ def discover(z, sim_id: str | None, wait_s: float) -> dict:
 class ServerLink:
     """Subscriptions and requests for one sim id on an open Zenoh session."""
 
-    def __init__(self, z, sim_id: str, origin: str, request_timeout_s: float = 3.0):
+    def __init__(self, z, sim_id: str, origin: str, request_timeout_s: float = 3.0,
+                 authenticated: bool = False):
         import zenoh
 
         self.z = z
         self.sim_id = sim_id
         self.origin = origin
+        # authenticated: commands and controls go on cmd/<origin> and control/<origin>, the
+        # keys the access control lets this identity use (sim_server/access_control.py)
+        self.authenticated = authenticated
+        self._own = f"/{origin}" if authenticated else ""
         self.timeout = request_timeout_s
         self._lock = threading.Lock()
         self._state_raw = None
@@ -145,12 +150,23 @@ class ServerLink:
 
     def command(self, payload: dict) -> dict | None:
         """Send a command (a `cmd` query); the ack, or None when no server answered."""
-        return self._request("cmd", payload)
+        return self._request("cmd" + self._own, payload)
 
     def control(self, op: str, **fields) -> dict | None:
         """A control request (pause, resume, speed, reset, ...); the result or None."""
-        return self._request("control", {"v": schema.SCHEMA_VERSION, "op": op,
-                                         "origin": self.origin, **fields})
+        return self._request("control" + self._own, {"v": schema.SCHEMA_VERSION, "op": op,
+                                                     "origin": self.origin, **fields})
+
+    def why_no_reply(self, what: str) -> str | None:
+        """Why a `cmd` or `control` got no reply, when it was not the server going away: its
+        liveliness token says it is alive, so the access control dropped the request.
+        None when the server is gone (or never seen)."""
+        if not self.server_alive or not self.authenticated:
+            return None                 # without an identity no ACL admits us: a slow server
+        role = "instructor" if what == "control" else "pilot"
+        who = f"user {self.origin}" if self.authenticated else "this console"
+        return (f"the server is alive but did not answer: {who} may not have the {role} role "
+                "(the roles file of the server or router; docs/remote.md)")
 
     def status(self) -> dict | None:
         try:
@@ -173,19 +189,22 @@ class ServerLink:
             pass
 
 
-def connect(endpoint: str | None, sim_id: str | None, origin: str, wait_s: float = 5.0):
-    """Open the session, find the server, declare our liveliness token. (session, link, status)"""
+def connect(endpoint: str | None, sim_id: str | None, origin: str, wait_s: float = 5.0,
+            security=None):
+    """Open the session, find the server, declare our liveliness token. (session, link, status)
+    With an identity (a user name or a client certificate), the origin is that identity."""
     from sim_server.bus import BusError, client_session
 
     try:
-        z = client_session(endpoint)
+        z = client_session(endpoint, security=security, wait_s=wait_s)
     except BusError as e:
-        bad_input = str(e).startswith("bad endpoint")
-        raise ConsoleError(f"--connect {endpoint}: {e}" if bad_input else f"zenoh: {e}",
-                           2 if bad_input else 3) from None
+        if e.code == 2:
+            raise ConsoleError(f"--connect {endpoint}: {e}", 2) from None
+        raise ConsoleError(f"zenoh: {e}", 3) from None
+    identity = security.identity if security is not None else None
     try:
         st = discover(z, sim_id, wait_s)
-        link = ServerLink(z, st["sim_id"], origin)
+        link = ServerLink(z, st["sim_id"], identity or origin, authenticated=identity is not None)
     except BaseException:
         z.close()
         raise

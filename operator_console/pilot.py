@@ -81,7 +81,8 @@ class Pilot:
             return None
         ack = self.link.command(msg)
         self.last_ack = ack
-        self.last = f"{label}: {describe_ack(ack)}"
+        why = self.link.why_no_reply("cmd") if ack is None else None
+        self.last = f"{label}: {why or describe_ack(ack)}"
         self.display.message(f"{msg['id']} {self.last}")
         return ack
 
@@ -93,7 +94,8 @@ class Pilot:
             return None
         r = self.link.control(op, **fields)
         if r is None:
-            self.last = f"{label}: no reply (server gone?)"
+            why = self.link.why_no_reply("control")
+            self.last = f"{label}: {why or 'no reply (server gone?)'}"
         elif r.get("ok"):
             self.last = f"{label}: ok ({r.get('run_state', '')} at frame {r.get('frame')})"
         else:

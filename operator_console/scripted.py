@@ -28,6 +28,7 @@ class ScriptPlayer:
         self.last = ""
         self._announced = None
         self._retry_said = False
+        self.denied = False
 
     def _where(self, item) -> str:
         return f"{self.script.source}:{item.line}"
@@ -52,6 +53,11 @@ class ScriptPlayer:
                 cid = self.script.command_id(c)
                 ack = self.link.command(c.payload(cid, self.origin))
                 if ack is None:
+                    why = self.link.why_no_reply("cmd")
+                    if why is not None:         # alive but silent: denied, not gone
+                        self.display.message(f"{self._where(c)}: {c.text}: not sent: {why}")
+                        self.done = self.denied = True
+                        return
                     if not self._retry_said:
                         self._retry_said = True
                         self.display.message(f"{self._where(c)}: {c.text}: no reply; sending it "
@@ -68,8 +74,9 @@ class ScriptPlayer:
                 if st.get("run_state") == "paused":
                     r = self.link.control("resume")
                     ok = bool(r and r.get("ok"))
+                    why = (r or {}).get("reason") or self.link.why_no_reply("control") or "no reply"
                     self.display.message(f"script: first lines acked; resume: "
-                                         f"{'ok' if ok else (r or {}).get('reason', 'no reply')}")
+                                         f"{'ok' if ok else why}")
             self.block += 1
             self.sent = 0
             self.wait_met = False

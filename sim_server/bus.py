@@ -3,6 +3,12 @@
 Defaults are closed (docs/design.md 8): multicast scouting and gossip off, and no
 listener unless asked for; a peer that only sets `connect` would otherwise listen on a random
 port on all interfaces (docs/design.md 9.1), so `listen.endpoints` is always set explicitly.
+
+Consoles, panels and viewers open in client mode: with gossip off, a peer behind a router
+receives nothing, a client receives everything the router routes to it (docs/remote.md).
+The security settings (sim_server/bus_security.py) and a user's `--zenoh-config` file are
+inserted leaf by leaf on top of these defaults, so the project's own settings survive unless
+the file names the same leaf.
 """
 from __future__ import annotations
 
@@ -12,10 +18,46 @@ from sim_server.schema import DEFAULT_ENDPOINT
 
 
 class BusError(Exception):
-    """Zenoh could not be opened (port in use, bad endpoint, nothing to connect to)."""
+    """Zenoh could not be opened (port in use, bad endpoint, refused connection, bad config).
+    `code` is the exit code it means: 3 a runtime failure, 2 bad input."""
+    code = 3
 
 
-def zenoh_config(listen=(), connect=(), mode: str = "peer", lease_ms: int | None = None):
+def _leaves(tree, prefix=""):
+    """(path, value) for every leaf of a JSON tree: maps are walked, lists and scalars are leaves."""
+    if isinstance(tree, dict) and (tree or not prefix):
+        for k, v in tree.items():
+            yield from _leaves(v, f"{prefix}/{k}" if prefix else str(k))
+    else:
+        yield prefix, tree
+
+
+def read_zenoh_config_file(path: str) -> dict:
+    """A user's Zenoh configuration (JSON5). BusError names the file and what is wrong."""
+    import json5
+
+    try:
+        with open(path, encoding="utf-8") as f:
+            tree = json5.load(f)
+    except OSError as e:
+        raise _bad_input(f"--zenoh-config {path}: {e.strerror}") from None
+    except ValueError as e:
+        raise _bad_input(f"--zenoh-config {path}: not JSON5: {e}") from None
+    if not isinstance(tree, dict):
+        raise _bad_input(f"--zenoh-config {path}: expected a map at the top")
+    return tree
+
+
+def _bad_input(msg: str) -> BusError:
+    e = BusError(msg)
+    e.code = 2
+    return e
+
+
+def zenoh_config(listen=(), connect=(), mode: str = "peer", lease_ms: int | None = None,
+                 security=None):
+    """The session's zenoh.Config: the closed defaults, then `security` (a BusSecurity), then
+    the user's file, each inserted leaf by leaf."""
     import zenoh
 
     cfg = {
@@ -27,24 +69,77 @@ def zenoh_config(listen=(), connect=(), mode: str = "peer", lease_ms: int | None
     if lease_ms:
         cfg["transport"] = {"link": {"tx": {"lease": lease_ms}}}
     try:
-        return zenoh.Config.from_json5(json.dumps(cfg))
+        conf = zenoh.Config.from_json5(json.dumps(cfg))
     except Exception as e:              # zenoh.ZError: a bad endpoint string
-        raise BusError(f"bad endpoint in listen {list(listen)} / connect {list(connect)}: {e}") from None
+        raise _bad_input(f"bad endpoint in listen {list(listen)} / connect {list(connect)}: "
+                         f"{_zenoh_reason(e)}") from None
+    layers = []
+    if security is not None:
+        layers.append(("", security.config_leaves(mode)))
+    if security is not None and security.config_file:
+        layers.append((f"--zenoh-config {security.config_file}: ",
+                       read_zenoh_config_file(security.config_file)))
+    for where, tree in layers:
+        for path, value in _leaves(tree):
+            try:
+                conf.insert_json5(path, json.dumps(value))
+            except Exception as e:      # zenoh.ZError: unknown key, wrong type
+                raise _bad_input(f"{where}{path} = {json.dumps(value)}: {_zenoh_reason(e)}") from None
+    if mode != "client" and not (security is not None and security.insecure):
+        from sim_server.bus_security import check_exposure
+        check_exposure(conf)
+    return conf
 
 
-def open_session(listen=(), connect=(), mode: str = "peer", lease_ms: int | None = None):
+def _zenoh_reason(e: Exception) -> str:
+    """Zenoh's message without the Rust source location it appends."""
+    msg = str(e)
+    for cut in (" at /", " at src/"):
+        if cut in msg:
+            msg = msg.split(cut)[0]
+    return msg.strip().removeprefix('Str("').removesuffix('")')
+
+
+def open_session(listen=(), connect=(), mode: str = "peer", lease_ms: int | None = None,
+                 security=None):
     import zenoh
 
-    cfg = zenoh_config(listen, connect, mode, lease_ms)
+    cfg = zenoh_config(listen, connect, mode, lease_ms, security)
     try:
         return zenoh.open(cfg)
     except Exception as e:              # zenoh.ZError: address in use, unreachable router
-        msg = str(e)
+        msg = _zenoh_reason(e)
         if "in use" in msg.lower():
             msg = f"{', '.join(listen)} is already in use (another server? choose --listen)"
         raise BusError(msg) from None
 
 
-def client_session(connect: str | None = None):
-    """A console's or panel's session: connect to the server (default loopback), no listener."""
-    return open_session(listen=(), connect=(connect or DEFAULT_ENDPOINT,))
+def public_endpoints(endpoints) -> list[str]:
+    """Endpoints as others may see them (a status reply): without the options after `#`,
+    which for TLS name certificate and key files."""
+    return [str(e).split("#", 1)[0] for e in endpoints]
+
+
+def client_session(connect: str | None = None, security=None, wait_s: float = 10.0):
+    """A console's, panel's or viewer's session: a Zenoh client of the server or a router
+    (default the loopback server), no listener. A client cannot open without its server, so
+    while nothing listens at the endpoint yet it tries again for up to wait_s; a refusal
+    (TLS, credentials) is a BusError at once, saying why (sim_server/bus_diagnose.py)."""
+    import time
+
+    from sim_server.bus_diagnose import NOTHING_LISTENS, why_refused
+
+    endpoint = connect or DEFAULT_ENDPOINT
+    end = time.monotonic() + wait_s
+    while True:
+        try:
+            return open_session(listen=(), connect=(endpoint,), mode="client", security=security)
+        except BusError as e:
+            if e.code == 2:
+                raise
+            why = why_refused(endpoint, security)
+            if why is None or NOTHING_LISTENS not in why:
+                raise BusError(why or str(e)) from None
+            if time.monotonic() >= end:
+                raise BusError(f"no server answered within {wait_s:g} s: {why}") from None
+        time.sleep(0.2)

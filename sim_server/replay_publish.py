@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import bisect
 import collections
+import os
 import signal
 import threading
 import time
@@ -15,14 +16,14 @@ import time
 import msgpack
 
 from sim_server import schema
-from sim_server.bus import BusError, open_session
+from sim_server.bus import BusError, open_session, public_endpoints
 from sim_server.server.validate import Rejected, parse_control
 from sim_server.version import __version__
 
 
 def publish(session, args) -> int:
     from sim_server.cli.errors import UserError
-    from sim_server.cli.serve_cmd import _speed
+    from sim_server.cli.serve_cmd import _security, _speed
 
     speed = _speed(args.speed) or 100.0
     header = session.header
@@ -33,10 +34,11 @@ def publish(session, args) -> int:
     if not states:
         raise UserError(f"{session.path}: no state frames to publish")
     times = [s.get("t_s", 0.0) for s in states]
+    security = _security(args)
     try:
-        z = open_session(listen)
+        z = open_session(listen, getattr(args, "connect", None) or (), security=security)
     except BusError as e:
-        raise UserError(f"zenoh: {e}", 3) from None
+        raise UserError(f"zenoh: {e}", e.code) from None
     k = lambda s: schema.key(sim_id, s)  # noqa: E731
     pub_state = z.declare_publisher(k("state"))
     pub_events = z.declare_publisher(k("events"))
@@ -73,22 +75,25 @@ def publish(session, args) -> int:
         return {"v": 1, "sim_id": sim_id, "scenario": header.get("scenario_name"), "replay": True,
                 "vehicle": header.get("vehicle", schema.VEHICLE_GLIDER),
                 "model_options": header.get("model_options") or {},
-                "session_file": session.path, "t_s": s.get("t_s"), "frame": s.get("frame"),
+                "session_file": os.path.basename(session.path), "t_s": s.get("t_s"), "frame": s.get("frame"),
                 "epoch": s.get("epoch"), "speed": st["speed"],
                 "run_state": ("paused" if st["paused"] else
                               "ended" if st["i"] >= len(states) else "running"),
                 "rate_hz": header.get("frame_rate_hz"), "dt_s": header.get("dt_s"), "every": 1,
-                "software_version": __version__, "endpoints": list(listen), "snapshots": []}
+                "software_version": __version__, "endpoints": public_endpoints(listen), "snapshots": []}
 
-    z.declare_queryable(k("cmd"), on_cmd_query)
-    z.declare_subscriber(k("cmd"), on_cmd_put)
-    z.declare_queryable(k("control"), on_control)
+    for key in (k("cmd"), k("cmd/*")):          # cmd/<name>: an authenticated sender
+        z.declare_queryable(key, on_cmd_query)
+        z.declare_subscriber(key, on_cmd_put)
+    for key in (k("control"), k("control/*")):
+        z.declare_queryable(key, on_control)
     z.declare_queryable(k("status"), lambda q: reply(q, status()))
     token = z.liveliness().declare_token(k("alive/server"))  # noqa: F841
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     signal.signal(signal.SIGINT, lambda *_: stop.set())
-    print(f"udoftt replay: publishing {session.path} as sim id {sim_id} on {', '.join(listen)} "
+    print(f"udoftt replay: publishing {session.path} as sim id {sim_id} on "
+          f"{', '.join(public_endpoints(listen))} "
           f"at {st['speed']:g}x", flush=True)
     ev_i = 0
     start_t = getattr(args, "from_t", None)

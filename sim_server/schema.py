@@ -22,8 +22,12 @@ KEYS = {
     "stats": ("server ->", "1 Hz: STATS_FIELDS"),
     "cmd": ("-> server", "pilot commands (COMMAND_FIELDS); a query's reply is the ack, a put's ack "
                          "goes to `ack`"),
+    "cmd/<name>": ("-> server", "as `cmd`, from the authenticated identity <name>: the access "
+                                "control lets an identity use only its own key, and the server "
+                                "records <name> as the origin (docs/remote.md)"),
     "ack": ("server ->", "acks (ACK_FIELDS) for commands that arrived as puts"),
     "control": ("-> server", "query: CONTROL_OPS; the reply is the result"),
+    "control/<name>": ("-> server", "as `control`, from the authenticated identity <name>"),
     "status": ("queryable", "STATUS_FIELDS"),
     "alive/**": ("liveliness", "tokens: `alive/server` and `alive/client/<origin>`; clients are "
                                "counted from them"),
@@ -205,8 +209,8 @@ STATUS_FIELDS = {
     "t_s": ("s", "sim time"), "frame": ("int", ""), "epoch": ("int", ""),
     "speed": ("x or 'max'", ""), "run_state": ("str", "running | paused | ended"),
     "rate_hz": ("Hz", "frame rate"), "dt_s": ("s", "integration step"),
-    "every": ("int", "publishing decimation"), "session_file": ("str", "recording path"),
-    "software_version": ("str", ""), "endpoints": ("list", "listen endpoints"),
+    "every": ("int", "publishing decimation"), "session_file": ("str", "recording file name (not its folder)"),
+    "software_version": ("str", ""), "endpoints": ("list", "listen endpoints, without options after `#`"),
     "snapshots": ("list", "snapshot ids held in memory"),
 }
 

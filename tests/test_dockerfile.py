@@ -48,6 +48,9 @@ def test_dockerfile():
     assert ports == {"7447", "9876", "9090"}
     cmd = by["CMD"][-1]
     assert cmd.json and cmd.value[:2] == ("udoftt", "demo")
+    # binding all interfaces in the container is a choice said out loud (docs/remote.md)
+    if any("0.0.0.0" in v for v in cmd.value):
+        assert "--insecure" in cmd.value
     user = by["USER"][-1].value[0]
     assert user not in ("root", "0")
     assert any(f"useradd --create-home {user}" in r for r in runs)

@@ -7,6 +7,7 @@ import signal
 import sys
 
 from sim_server import schema
+from sim_server.bus_security import add_client_options
 
 _ORIGIN_RE = re.compile(r"^[A-Za-z0-9_.:@+-]{1,64}$")
 _ID_RE = re.compile(r"^[A-Za-z0-9_.:@+-]{1,128}$")
@@ -32,7 +33,8 @@ def add_parser(sub) -> None:
     p.add_argument("--joystick", metavar="MAP", help="joystick input with a mapping file "
                    "(TOML; `default` for bank on axis 0, alpha on axis 1, button 0 wings level)")
     p.add_argument("--origin", default="pilot", metavar="NAME",
-                   help="who this console is, sent with every command (default pilot)")
+                   help="who this console is, sent with every command (default pilot); with --user "
+                   "or a client certificate, the authenticated name instead")
     p.add_argument("--alpha-step", type=float, default=1.0, metavar="DEG",
                    help="alpha increment of the up/down keys (default 1 deg)")
     p.add_argument("--bank-step", type=float, default=5.0, metavar="DEG",
@@ -41,6 +43,7 @@ def add_parser(sub) -> None:
                    help="sideslip increment of the [ ] keys (default 0.5 deg)")
     p.add_argument("--wait", type=float, default=5.0, metavar="S",
                    help="how long to look for the server at start (default 5 s)")
+    add_client_options(p)
     p.set_defaults(func=console)
 
 
@@ -99,9 +102,11 @@ def console(args) -> int:
         from operator_console.sdl import import_pygame
         pygame = import_pygame(headless=keyboard != "window")
 
+    security = client_security(args)
     signal.signal(signal.SIGTERM, _terminated)     # clean up (terminal mode, Zenoh) on kill
     try:
-        z, link, st = connect(args.connect, args.id, args.origin, wait_s=args.wait)
+        z, link, st = connect(args.connect, args.id, args.origin, wait_s=args.wait,
+                              security=security)
     except ConsoleError as e:
         raise UserError(str(e), e.code) from None
     opts = Options(script=script, resume=args.resume, keyboard=keyboard, mapping=mapping,
@@ -111,11 +116,11 @@ def console(args) -> int:
             from operator_console.terminal_keys import RawTerminal, TerminalInput
             with RawTerminal() as term:
                 display = StatusDisplay(raw_terminal=True)
-                _hello(display, st, args)
+                _hello(display, st, args, link)
                 return Console(link, opts, display, terminal=TerminalInput(term),
                                pygame=pygame).run()
         display = StatusDisplay()
-        _hello(display, st, args)
+        _hello(display, st, args, link)
         return Console(link, opts, display, pygame=pygame).run()
     finally:
         link.close()
@@ -127,10 +132,21 @@ def console(args) -> int:
             pygame.quit()
 
 
+def client_security(args):
+    """A client's security options, checked (exit 2 on bad ones)."""
+    from sim_server.bus import BusError
+    from sim_server.bus_security import security_from_args
+    from sim_server.cli.errors import UserError
+    try:
+        return security_from_args(args, server=False)
+    except BusError as e:
+        raise UserError(str(e), 2) from None
+
+
 def _terminated(signum, frame):
     raise SystemExit(128 + signum)
 
 
-def _hello(display, st: dict, args) -> None:
-    display.message(f"udoftt console: {args.origin} on udoftt/{st['sim_id']} ({st.get('scenario')}: "
+def _hello(display, st: dict, args, link) -> None:
+    display.message(f"udoftt console: {link.origin} on udoftt/{st['sim_id']} ({st.get('scenario')}: "
                     f"{st.get('run_state')}, t {float(st.get('t_s', 0.0)):.2f} s) via {args.connect}")

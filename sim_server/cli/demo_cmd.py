@@ -31,6 +31,9 @@ def add_parser(sub) -> None:
                    "3.6 minutes, and with the panel beside it 20x already overloads two cores; "
                    "2 for the boost's 216 s)")
     p.add_argument("--listen", default=schema.DEFAULT_ENDPOINT, metavar="EP")
+    p.add_argument("--insecure", action="store_true",
+                   help="let the demo's server listen beyond loopback without TLS and "
+                   "authentication (inside a container, whose published ports you choose)")
     p.add_argument("--web-bind", default="127.0.0.1", metavar="ADDR",
                    help="address for the web viewer and rerun gRPC (default loopback)")
     p.add_argument("--out", default="demo", metavar="DIR", help="where to save the session and .rrd")
@@ -95,7 +98,8 @@ def run(args) -> int:
 
     server = subprocess.Popen(_udoftt("serve", scenario, "--id", sim_id, "--listen", args.listen,
                                       "--speed", args.speed, "--paused", "--exit-at-end",
-                                      "--sessions-dir", sessions))
+                                      "--sessions-dir", sessions,
+                                      *(["--insecure"] if args.insecure else [])))
     procs.append(server)
     try:
         _wait_status(connect, sim_id, server)

@@ -5,6 +5,7 @@ import math
 import sys
 
 from sim_server import schema
+from sim_server.bus_security import add_client_options
 
 
 def add_parser(sub) -> None:
@@ -51,6 +52,7 @@ def add_parser(sub) -> None:
     p.add_argument("--serve-for", type=float, metavar="S",
                    help="with --web from a session: keep serving S seconds, then exit "
                    "(default: until interrupted)")
+    add_client_options(p)
     p.set_defaults(func=panel)
 
 
@@ -127,7 +129,8 @@ def panel(args) -> int:
         return 0
 
     from instruments.source import ZenohSource
-    src = ZenohSource(args.connect, args.id, args.scenario)
+    from sim_server.cli.console_cmd import client_security
+    src = ZenohSource(args.connect, args.id, args.scenario, security=client_security(args))
     sinks = None
     try:
         check_vehicle(src, f"udoftt/{src.sim_id}")

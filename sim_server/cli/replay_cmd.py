@@ -1,6 +1,8 @@
 """`udoftt replay FILE`: re-fly a recorded session and compare, or re-publish it."""
 from __future__ import annotations
 
+from sim_server.bus_security import add_server_options
+
 import math
 import sys
 
@@ -24,7 +26,10 @@ def add_parser(sub) -> None:
     p.add_argument("--speed", default="1", metavar="X", help="with --publish: speed factor")
     p.add_argument("--to-rrd", metavar="FILE", help="write the panel's views to an .rrd file")
     p.add_argument("--listen", action="append", metavar="EP", help="with --publish: Zenoh endpoint")
+    p.add_argument("--connect", action="append", default=[], metavar="EP",
+                   help="with --publish: a router to connect to; repeatable")
     p.add_argument("--id", metavar="NAME", help="with --publish: sim id (default: the recorded one)")
+    add_server_options(p)
     p.set_defaults(func=run)
 
 

@@ -6,6 +6,10 @@ import os
 import time
 
 from sim_server import schema
+from sim_server.bus import public_endpoints
+from sim_server.bus_security import add_server_options
+
+ROUTER_ENDPOINT = "tcp/127.0.0.1:7448"
 
 
 def add_parser(sub) -> None:
@@ -37,13 +41,21 @@ def add_parser(sub) -> None:
     p.add_argument("--resume", metavar="FILE",
                    help="rewind: start from the state of this recorded session at --at T")
     p.add_argument("--at", type=float, metavar="T", help="with --resume: sim time in seconds")
+    add_server_options(p)
     p.set_defaults(func=serve)
 
-    r = sub.add_parser("router", help="a Zenoh router for consoles and panels on other hosts")
+    r = sub.add_parser("router", help="a Zenoh router for consoles and panels on other hosts",
+                       description="Route between the server and consoles, panels and viewers "
+                       "on other hosts. With --roles, the router holds the access control "
+                       "(the identities of its clients are known here, not at the server).")
     r.add_argument("--listen", action="append", metavar="EP",
-                   help="endpoint(s) to listen on (default tcp/0.0.0.0:7448)")
+                   help=f"endpoint(s) to listen on (default {ROUTER_ENDPOINT}); beyond loopback "
+                   "needs TLS and authentication (or --insecure)")
     r.add_argument("--connect", action="append", default=[], metavar="EP",
-                   help="server endpoint(s) to connect to (default the loopback server)")
+                   help="server endpoint(s) to connect to (default the loopback server; with "
+                   "--users none: the server connects to the router, as a user with the "
+                   "server role)")
+    add_server_options(r)
     r.set_defaults(func=router)
 
     s = sub.add_parser("sessions", help="header and summary of session files")
@@ -78,6 +90,7 @@ def serve(args) -> int:
     speed = _speed(args.speed)
     if not (math.isfinite(args.snapshot_every) and args.snapshot_every >= 0.0):
         raise UserError(f"--snapshot-every: expected sim seconds >= 0, got {args.snapshot_every}")
+    args.security = _security(args)
     if args.resume:
         return _serve_resumed(args, speed)
     from sim_server.cli.boost_run import is_boost
@@ -104,10 +117,12 @@ def serve(args) -> int:
                              connect=args.connect, sessions_dir=args.sessions_dir,
                              state_rate_hz=args.state_rate, exit_at_end=args.exit_at_end,
                              record=not args.no_record, start_paused=args.paused,
-                             stats_dump=args.stats_dump, snapshot_every_s=args.snapshot_every),
-        lambda srv: f"udoftt serve: {sc.name} as sim id {srv.sim_id} on {', '.join(listen)}, "
-                    f"{srv.rate_hz:g} Hz, speed {srv._speed_value()}; "
-                    f"session {srv.session_path or '(not recorded)'}")
+                             stats_dump=args.stats_dump, snapshot_every_s=args.snapshot_every,
+                             security=args.security),
+        lambda srv: f"udoftt serve: {sc.name} as sim id {srv.sim_id} on "
+                    f"{', '.join(public_endpoints(listen))}, {srv.rate_hz:g} Hz, speed "
+                    f"{srv._speed_value()}; session {srv.session_path or '(not recorded)'}"
+                    f"{describe_security(args.security)}")
 
 
 def _open_and_serve(args, make_server, banner) -> int:
@@ -130,7 +145,7 @@ def _open_and_serve(args, make_server, banner) -> int:
         srv.close()
         if srv.session_path and os.path.exists(srv.session_path):
             os.remove(srv.session_path)          # nothing was flown
-        raise UserError(f"zenoh: {e}", 3) from None
+        raise UserError(f"zenoh: {e}", e.code) from None
     install_signal_handlers(srv)
     print(banner(srv), flush=True)
     return srv.serve_forever()
@@ -170,10 +185,12 @@ def _serve_resumed(args, speed) -> int:
                              exit_at_end=args.exit_at_end, record=not args.no_record,
                              start_paused=args.paused, parent=args.resume, sim=sim,
                              header_extra={**start, "resume_at_s": args.at},
-                             stats_dump=args.stats_dump, snapshot_every_s=args.snapshot_every),
+                             stats_dump=args.stats_dump, snapshot_every_s=args.snapshot_every,
+                             security=args.security),
         lambda srv: f"udoftt serve: resumed {args.resume} at t = {sim.t_s:g} s (frame "
                     f"{sim.frame}, epoch {sim.epoch}) as sim id {srv.sim_id} on "
-                    f"{', '.join(listen)}; session {srv.session_path or '(not recorded)'}")
+                    f"{', '.join(public_endpoints(listen))}; session "
+                    f"{srv.session_path or '(not recorded)'}{describe_security(args.security)}")
 
 
 def _serve_boost(args, speed) -> int:
@@ -197,24 +214,57 @@ def _serve_boost(args, speed) -> int:
                              state_rate_hz=args.state_rate, exit_at_end=args.exit_at_end,
                              record=not args.no_record, start_paused=args.paused, sim=sim,
                              stats_dump=args.stats_dump, snapshot_every_s=args.snapshot_every,
-                             header_extra={"vehicle": schema.VEHICLE_BOOST}),
+                             header_extra={"vehicle": schema.VEHICLE_BOOST},
+                             security=args.security),
         lambda srv: f"udoftt serve: {face.name} ({face.title}) as sim id {srv.sim_id} on "
-                    f"{', '.join(listen)}, {srv.rate_hz:g} Hz, speed {srv._speed_value()}; "
-                    f"session {srv.session_path or '(not recorded)'}")
+                    f"{', '.join(public_endpoints(listen))}, {srv.rate_hz:g} Hz, speed "
+                    f"{srv._speed_value()}; session {srv.session_path or '(not recorded)'}"
+                    f"{describe_security(args.security)}")
+
+
+def _security(args):
+    """The security options, checked: bad ones are exit 2 before anything opens."""
+    from sim_server.bus import BusError
+    from sim_server.bus_security import security_from_args
+    from sim_server.cli.errors import UserError
+    try:
+        return security_from_args(args, server=True)
+    except BusError as e:
+        raise UserError(str(e), 2) from None
+
+
+def describe_security(sec) -> str:
+    """What protects a server's or router's listeners, for its banner."""
+    parts = []
+    if sec.tls_cert:
+        parts.append("mutual TLS" if sec.mtls else "TLS")
+    if sec.users_file:
+        parts.append("users")
+    if sec.roles is not None:
+        n = len(sec.roles.users) + len(sec.roles.certificates)
+        parts.append(f"access control for {n} identities, deny by default")
+    if sec.insecure:
+        parts.append("--insecure")
+    return "; " + ", ".join(parts) if parts else ""
 
 
 def router(args) -> int:
     from sim_server.bus import BusError, open_session
     from sim_server.cli.errors import UserError
 
-    listen = args.listen or ["tcp/0.0.0.0:7448"]
-    connect = args.connect or [schema.DEFAULT_ENDPOINT]
+    sec = _security(args)
+    listen = args.listen or [ROUTER_ENDPOINT]
+    # a router with users authenticates who connects to it; a link it opens itself to a
+    # server has no identity its access control could admit, so the server connects instead
+    connect = args.connect or ([] if sec.users_file else [schema.DEFAULT_ENDPOINT])
     try:
-        z = open_session(listen, connect, mode="router")
+        z = open_session(listen, connect, mode="router", security=sec)
     except BusError as e:
-        raise UserError(f"zenoh: {e}", 3) from None
-    print(f"udoftt router: listening on {', '.join(listen)}, connected to {', '.join(connect)}",
-          flush=True)
+        raise UserError(f"zenoh: {e}", e.code) from None
+    to = (f"connected to {', '.join(public_endpoints(connect))}" if connect else
+          "waiting for servers to connect")
+    print(f"udoftt router: listening on {', '.join(public_endpoints(listen))}, {to}"
+          f"{describe_security(sec)}", flush=True)
     try:
         while True:
             time.sleep(3600)

@@ -18,10 +18,11 @@ from dataclasses import asdict
 import msgpack
 
 from sim_server import schema
-from sim_server.bus import open_session
+from sim_server.bus import open_session, public_endpoints
 from sim_server.commands import PendingCommand
 from sim_server.server.pacing import Pacer
-from sim_server.server.validate import Rejected, parse_command, parse_control
+from sim_server.server.validate import (Rejected, bind_origin, bound_name, parse_command,
+                                        parse_control)
 from sim_server.session import archive
 from sim_server.session.writer import SessionWriter, _plain
 from sim_server.simulation import Simulation
@@ -63,7 +64,7 @@ class Server:
                  exit_at_end: bool = False, record: bool = True, parent: str | None = None,
                  start_paused: bool = False, log=print, stats_dump: str | None = None,
                  sim: Simulation | None = None, header_extra: dict | None = None,
-                 snapshot_every_s: float | None = archive.DEFAULT_EVERY_S):
+                 snapshot_every_s: float | None = archive.DEFAULT_EVERY_S, security=None):
         self.scenario = scenario
         self.doc = doc
         self.sim = sim if sim is not None else Simulation(scenario)
@@ -71,6 +72,7 @@ class Server:
         self.rate_hz = 1.0 / self.sim.frame_time(1)
         self.pacer = Pacer(self.rate_hz, speed)
         self.listen, self.connect = tuple(listen), tuple(connect)
+        self.security = security                # sim_server.bus_security.BusSecurity or None
         self.exit_at_end = exit_at_end
         self.vehicle = (header_extra or {}).get("vehicle", schema.VEHICLE_GLIDER)
         self.log = log
@@ -115,16 +117,21 @@ class Server:
     def open(self) -> None:
         import zenoh
 
-        self.z = open_session(self.listen, self.connect)
+        self.z = open_session(self.listen, self.connect, security=self.security)
         k = lambda s: schema.key(self.sim_id, s)   # noqa: E731
         block = zenoh.CongestionControl.BLOCK
         self.pub_state = self.z.declare_publisher(k("state"), express=True, congestion_control=block)
         self.pub_events = self.z.declare_publisher(k("events"), congestion_control=block)
         self.pub_stats = self.z.declare_publisher(k("stats"))
         self.pub_ack = self.z.declare_publisher(k("ack"), congestion_control=block)
-        self.z.declare_subscriber(k("cmd"), self._on_cmd_put)
-        self.z.declare_queryable(k("cmd"), self._on_cmd_query)
-        self.z.declare_queryable(k("control"), self._on_control)
+        # cmd/<name> and control/<name>: the name is the sender's authenticated identity
+        # where an ACL binds it (sim_server/access_control.py); plain cmd and control carry a
+        # self-declared origin (loopback, no ACL)
+        for key in (k("cmd"), k("cmd/*")):
+            self.z.declare_subscriber(key, self._on_cmd_put)
+            self.z.declare_queryable(key, self._on_cmd_query)
+        for key in (k("control"), k("control/*")):
+            self.z.declare_queryable(key, self._on_control)
         self.z.declare_queryable(k("status"), self._on_status)
         self._token = self.z.liveliness().declare_token(k("alive/server"))
         self.z.liveliness().declare_subscriber(k("alive/client/**"), self._on_liveliness, history=True)
@@ -143,14 +150,15 @@ class Server:
         return {"v": schema.SCHEMA_VERSION, "id": cid, "origin": origin, "accepted": False,
                 "reason": reason}
 
-    def _intake(self, payload, query) -> None:
+    def _intake(self, payload, query, key_expr) -> None:
         """Validate on the Zenoh thread; enqueue what is valid, answer what is not."""
         try:
-            cmd = parse_command(payload)
+            cmd = bind_origin(parse_command(payload), key_expr)
         except Rejected as e:
             with self._lock:
                 self.counters["commands_rejected"] += 1
             cid, origin = _salvage_ids(payload)
+            origin = bound_name(key_expr) or origin
             self._reply(query, self._reject_ack(cid, origin, str(e)))
             return
         if len(self._cmds) >= MAX_QUEUE:
@@ -163,14 +171,16 @@ class Server:
         self._cmds.append((cmd, query))
 
     def _on_cmd_put(self, sample) -> None:
-        self._intake(sample.payload.to_bytes(), None)
+        self._intake(sample.payload.to_bytes(), None, sample.key_expr)
 
     def _on_cmd_query(self, query) -> None:
-        self._intake(query.payload.to_bytes() if query.payload is not None else b"", query)
+        self._intake(query.payload.to_bytes() if query.payload is not None else b"", query,
+                     query.key_expr)
 
     def _on_control(self, query) -> None:
         try:
-            ctl = parse_control(query.payload.to_bytes() if query.payload is not None else b"")
+            ctl = bind_origin(parse_control(query.payload.to_bytes() if query.payload is not None
+                                            else b""), query.key_expr)
         except Rejected as e:
             with self._lock:
                 self.counters["controls_rejected"] += 1
@@ -301,8 +311,9 @@ class Server:
             "t_s": sim.t_s, "frame": sim.frame, "epoch": sim.epoch, "speed": self._speed_value(),
             "run_state": self.run_state, "rate_hz": self.rate_hz,
             "dt_s": self.scenario.integration.dt_s, "every": self.every,
-            "session_file": self.session_path or "", "software_version": __version__,
-            "endpoints": list(self.listen), "snapshots": sorted(self._snapshots),
+            "session_file": os.path.basename(self.session_path or ""),
+            "software_version": __version__,
+            "endpoints": public_endpoints(self.listen), "snapshots": sorted(self._snapshots),
         }
 
     def _publish_stats(self) -> None:

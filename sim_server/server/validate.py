@@ -201,3 +201,19 @@ def parse_control(buf) -> Control:
         if k in d:
             raise Rejected(f"{op}.{k}: not used by op = {op}")
     return Control(op, origin=origin)
+
+
+def bound_name(key_expr) -> str | None:
+    """<name> of `udoftt/<sim-id>/cmd/<name>` or `.../control/<name>`, else None."""
+    parts = str(key_expr).split("/")
+    return parts[3] if len(parts) == 4 and parts[3] else None
+
+
+def bind_origin(msg, key_expr):
+    """A command or control that came on `.../cmd/<name>` or `.../control/<name>` is from
+    <name>: the access control lets an identity use only its own key (access_control.py), so
+    the origin recorded is the authenticated one, whatever the payload says."""
+    import dataclasses
+
+    name = bound_name(key_expr)
+    return dataclasses.replace(msg, origin=name) if name else msg
