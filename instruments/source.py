@@ -202,7 +202,8 @@ class ZenohSource:
         except BusError as e:
             if e.code == 2:
                 raise UserError(f"--connect: {e}", 2) from None
-            raise UserError(f"--connect: {e}", 3) from None
+            raise UserError(f"--connect: {e}".replace("no server answered",
+                                                      "no udoftt server answered"), 3) from None
         self.status = find_server(self.z, sim_id)
         self.sim_id = self.status["sim_id"]
         self.vehicle = self.status.get("vehicle") or schema.VEHICLE_GLIDER
