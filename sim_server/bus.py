@@ -17,6 +17,9 @@ import json
 from sim_server.schema import DEFAULT_ENDPOINT
 
 
+REFUSAL_CONFIRM_S = 1.0     # a client is refused only when a listening endpoint refuses this long
+
+
 class BusError(Exception):
     """Zenoh could not be opened (port in use, bad endpoint, refused connection, bad config).
     `code` is the exit code it means: 3 a runtime failure, 2 bad input."""
@@ -120,7 +123,7 @@ def public_endpoints(endpoints) -> list[str]:
     return [str(e).split("#", 1)[0] for e in endpoints]
 
 
-def client_session(connect: str | None = None, security=None, wait_s: float = 10.0):
+def client_session(connect: str | None = None, security=None, wait_s: float = 30.0):
     """A console's, panel's or viewer's session: a Zenoh client of the server or a router
     (default the loopback server), no listener. A client cannot open without its server, so
     while nothing listens at the endpoint yet it tries again for up to wait_s; a refusal
@@ -131,6 +134,7 @@ def client_session(connect: str | None = None, security=None, wait_s: float = 10
 
     endpoint = connect or DEFAULT_ENDPOINT
     end = time.monotonic() + wait_s
+    refused_since = None
     while True:
         try:
             return open_session(listen=(), connect=(endpoint,), mode="client", security=security)
@@ -138,8 +142,15 @@ def client_session(connect: str | None = None, security=None, wait_s: float = 10
             if e.code == 2:
                 raise
             why = why_refused(endpoint, security)
-            if why is None or NOTHING_LISTENS not in why:
-                raise BusError(why or str(e)) from None
-            if time.monotonic() >= end:
-                raise BusError(f"no server answered within {wait_s:g} s: {why}") from None
+            now = time.monotonic()
+            if why is not None and NOTHING_LISTENS in why:
+                refused_since = None
+                if now >= end:
+                    raise BusError(f"no server answered within {wait_s:g} s: {why}") from None
+            else:
+                # something listens and refused: a refusal that stays, or a server whose port
+                # is open a moment before its session takes clients
+                refused_since = refused_since or now
+                if now - refused_since >= REFUSAL_CONFIRM_S:
+                    raise BusError(why or str(e)) from None
         time.sleep(0.2)
