@@ -116,6 +116,22 @@ def adi_frame():
     return ring, ticks, aircraft, tape
 
 
+NEAR_VERTICAL_DEG = 10.0     # within this of +-90 deg pitch the ADI folds bank into heading
+
+
+def adi_bank_heading(pitch_deg: float, roll_deg: float, heading_deg: float):
+    """(bank, heading) the ADI shows. At pitch +-90 deg the Euler roll and heading are one
+    rotation (only heading - roll, or heading + roll at -90, is defined), so a vertical rocket's
+    frames carry any roll (boost01 at lift-off: +141 deg). Within NEAR_VERTICAL_DEG of the
+    vertical the shown bank fades to 0 and the heading takes up the difference, so the
+    instrument stays continuous and reads wings level on the pad."""
+    w = min(1.0, max(0.0, (90.0 - abs(pitch_deg)) / NEAR_VERTICAL_DEG))
+    sign = 1.0 if pitch_deg >= 0.0 else -1.0
+    bank = w * roll_deg
+    heading = heading_deg - sign * (roll_deg - bank)
+    return bank, heading % 360.0
+
+
 FILL_STEP = 10.0             # display units between the fill's chords (each as wide)
 
 

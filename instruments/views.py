@@ -290,7 +290,8 @@ def log_attitude(s: dict) -> None:
     vm = math.sqrt(vn * vn + ve * ve + vd * vd) or 1.0
     rr.log(bp.ATT_VELOCITY, rr.Arrows3D.from_fields(
         vectors=np.array([[V_ARROW * vn / vm, V_ARROW * ve / vm, V_ARROW * vd / vm]])))
-    d = attitude.adi_dynamic(s["pitch_deg"], s["roll_deg"], s["heading_deg"])
+    bank, hdg = attitude.adi_bank_heading(s["pitch_deg"], s["roll_deg"], s["heading_deg"])
+    d = attitude.adi_dynamic(s["pitch_deg"], bank, hdg)
     rr.log(bp.ADI_SKY, rr.LineStrips2D.from_fields(strips=d["sky"]))
     rr.log(bp.ADI_GROUND, rr.LineStrips2D.from_fields(strips=d["ground"]))
     rr.log(bp.ADI_HORIZON, rr.LineStrips2D.from_fields(strips=_no_nan(d["horizon"])))
@@ -303,8 +304,8 @@ def log_attitude(s: dict) -> None:
     rr.log(bp.ADI_TAPE_LABELS, rr.Points2D.from_fields(positions=pts, labels=txt))
     rr.log(bp.ADI_READOUT, rr.Points2D.from_fields(
         positions=_READOUT_XY,
-        labels=[f"pitch {s['pitch_deg']:+.1f}", f"bank {s['roll_deg']:+.1f}",
-                f"alpha {s['alpha_deg']:.1f}", f"hdg {s['heading_deg'] % 360.0:05.1f}"]))
+        labels=[f"pitch {s['pitch_deg']:+.1f}", f"bank {bank:+.1f}",
+                f"alpha {s['alpha_deg']:.1f}", f"hdg {hdg:05.1f}"]))
 
 
 # ----- predictions ---------------------------------------------------------------------------

@@ -60,3 +60,19 @@ def test_clock_slips_are_summarised_with_count_worst_and_advice():
         assert c.note({"kind": "clock_slip", "data": {"slips": k + 1, "lateness_s": late}})
     text = c.summary()
     assert "3 slips" in text and "worst 0.90 s" in text and "--speed" in text
+
+
+def test_adi_near_the_vertical_folds_bank_into_heading_continuously():
+    """boost01 on the pad: pitch ~90, Euler roll +141; the ADI reads bank 0 there and the true
+    roll below 80 deg pitch, with the heading taking up the difference (same attitude)."""
+    bank, hdg = attitude.adi_bank_heading(89.9, 141.0, 200.0)
+    assert abs(bank) < 1.5 and abs(((hdg - (200.0 - 141.0)) + 180) % 360 - 180) < 1.5
+    assert attitude.adi_bank_heading(75.0, 141.0, 200.0) == (141.0, 200.0)
+    prev = None
+    for p in np.linspace(70.0, 90.0, 201):            # continuous through the fade
+        b, h = attitude.adi_bank_heading(p, 141.0, 200.0)
+        if prev is not None:
+            assert abs(b - prev[0]) < 2.0 and abs((h - prev[1] + 180) % 360 - 180) < 2.0
+        prev = (b, h)
+    b, h = attitude.adi_bank_heading(-89.9, 30.0, 10.0)
+    assert abs(b) < 0.5 and abs(((h - 40.0) + 180) % 360 - 180) < 0.5
