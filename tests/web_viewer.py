@@ -29,9 +29,9 @@ def chromium() -> str:
 
 
 @contextlib.contextmanager
-def web_panel(*panel_args):
+def web_panel(*panel_args, live: bool = False):
     """Run `udoftt panel --web ... --serve-for 300`; yields (url, grpc_port) once it says it
-    serves the web viewer; stops it afterwards."""
+    serves the web viewer (live: once it prints the viewer's URL); stops it afterwards."""
     gport, wport = free_port(), free_port()
     proc = subprocess.Popen(
         [sys.executable, "-m", "sim_server", "panel", *panel_args, "--web", "--grpc-port",
@@ -48,7 +48,7 @@ def web_panel(*panel_args):
             m = re.search(r"web viewer at (\S+)", line)
             if m:
                 url = m.group(1)
-            if "serving the web viewer" in line:
+            if "serving the web viewer" in line or (live and url):
                 break
         assert url and url.startswith("http://127.0.0.1:"), "".join(lines)
         yield url, gport
@@ -95,3 +95,35 @@ def ocr_words(png: str, work_dir) -> str:
     big.save(out)
     return subprocess.run(["tesseract", out, "-", "--psm", "11"], capture_output=True,
                           text=True, timeout=300).stdout.lower()
+
+
+def screencast(page, seconds: float, every_s: float, out_dir, prefix: str = "frame"):
+    """[(wall time the frame was drawn, png path)] from Chromium's screencast (CDP
+    Page.startScreencast) for `seconds`, one frame kept every `every_s`: each frame carries
+    the time the compositor drew it, so a page's content can be compared with a clock without
+    a screenshot's own delay (1-6 s under the software rasterizer)."""
+    import base64
+
+    cdp = page.context.new_cdp_session(page)
+    frames, acks, last = [], [], [-1e9]
+
+    def on_frame(ev):
+        acks.append(ev["sessionId"])
+        ts = float(ev.get("metadata", {}).get("timestamp") or time.time())
+        if ts - last[0] >= every_s:
+            last[0] = ts
+            path = os.path.join(str(out_dir), f"{prefix}-{len(frames):03d}.png")
+            with open(path, "wb") as fh:
+                fh.write(base64.b64decode(ev["data"]))
+            frames.append((ts, path))
+
+    cdp.on("Page.screencastFrame", on_frame)
+    cdp.send("Page.startScreencast", {"format": "png", "everyNthFrame": 1})
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        page.wait_for_timeout(100)
+        while acks:
+            cdp.send("Page.screencastFrameAck", {"sessionId": acks.pop()})
+    cdp.send("Page.stopScreencast")
+    cdp.detach()
+    return frames
