@@ -7,6 +7,13 @@
 # python:3.11-slim; CI builds this same file on a Debian bookworm base made from Debian's own
 # packages (`--build-arg BASE=...`).
 ARG BASE=python:3.11-slim
+
+# The dependency list alone, out of pyproject.toml: the layer that installs it is then reused
+# until the list itself changes (not at every edit of pyproject.toml).
+FROM ${BASE} AS dependencies
+COPY pyproject.toml /
+RUN python3 -c "import tomllib; print('\n'.join(tomllib.load(open('/pyproject.toml', 'rb'))['project']['dependencies']))" > /dependencies.txt
+
 FROM ${BASE}
 
 # A venv in /opt/venv, first on PATH: Debian's own python3 is externally managed (PEP 668),
@@ -24,13 +31,12 @@ RUN python3 -m venv /opt/venv && useradd --create-home udoftt
 # bundle, which that file can name as /run/secrets/pip-ca.crt). Without them pip uses PyPI.
 WORKDIR /src
 # The dependencies first, in a layer of their own: a change to the sources reinstalls only udoftt.
-COPY pyproject.toml ./
+COPY --from=dependencies /dependencies.txt ./
 RUN --mount=type=secret,id=pip.conf,target=/etc/pip.conf \
     --mount=type=secret,id=pip-ca.crt \
-    python3 -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml', 'rb'))['project']['dependencies']))" > /tmp/deps.txt \
-    && pip install -r /tmp/deps.txt && rm /tmp/deps.txt
+    pip install -r dependencies.txt
 
-COPY README.md ./
+COPY pyproject.toml README.md ./
 COPY sim_server ./sim_server
 COPY operator_console ./operator_console
 COPY instruments ./instruments

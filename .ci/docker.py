@@ -412,7 +412,7 @@ def main() -> int:
             log = sh(argv, log=work / "build.log").stdout
         finally:
             os.chdir(cwd)
-        steps = len(re.findall(r"^STEP \d+/", log, re.M))
+        steps = len(re.findall(r"^(?:\[\d+/\d+\] )?STEP \d+/", log, re.M))   # [stage] STEP n/N
         cached = len(re.findall(r"^--> Using cache", log, re.M))
         t_build = time.monotonic() - t0
         image = "localhost/" + build["tag"] if "/" not in build["tag"] else build["tag"]

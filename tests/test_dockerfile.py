@@ -33,8 +33,10 @@ def test_dockerfile():
     cmds, by = _commands()
     # the base is a build argument declared before FROM, defaulting to the public image
     assert cmds[0].cmd.upper() == "ARG" and cmds[0].value == ("BASE=python:3.11-slim",)
-    assert [c.value for c in by["FROM"]] == [("${BASE}",)]
-    copied = {c.value[0] for c in by["COPY"]}
+    # a stage that extracts the dependency list, then the image, both on that base
+    assert [c.value for c in by["FROM"]] == [("${BASE}", "AS", "dependencies"), ("${BASE}",)]
+    assert any(c.flags == ("--from=dependencies",) for c in by["COPY"])
+    copied = {v for c in by["COPY"] for v in c.value[:-1]}
     for needed in ("pyproject.toml", "sim_server", "operator_console", "instruments", "scenarios"):
         assert needed in copied, needed
         assert os.path.exists(os.path.join(REPO, needed))
@@ -43,6 +45,7 @@ def test_dockerfile():
     assert any("python3 -m venv /opt/venv" in r for r in runs)
     env = " ".join(" ".join(c.value) for c in by["ENV"])
     assert "PATH /opt/venv/bin:$PATH" in env
+    assert any(r.startswith("pip install -r dependencies.txt") for r in runs)
     assert any(r.startswith("pip install .") for r in runs)
     ports = {p for c in by["EXPOSE"] for p in c.value}
     assert ports == {"7447", "9876", "9090"}
