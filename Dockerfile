@@ -48,6 +48,9 @@ RUN --mount=type=secret,id=pip.conf,target=/etc/pip.conf \
 
 USER udoftt
 WORKDIR /home/udoftt
+# numba compiles the glider's frame kernel at its first use into the user's cache
+# (docs/kernel.md): once here, so that a container starts with it compiled
+RUN udoftt run case1 --dt 1 > /dev/null
 # Zenoh, rerun gRPC, rerun web viewer
 EXPOSE 7447 9876 9090
 CMD ["udoftt", "demo", "--listen", "tcp/0.0.0.0:7447", "--web-bind", "0.0.0.0"]
