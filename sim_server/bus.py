@@ -26,6 +26,16 @@ class BusError(Exception):
     code = 3
 
 
+# The server's transmit queue for data: 16 batches (Zenoh's default is 2). State goes out
+# with congestion control DROP so that a subscriber that does not read cannot hold the loop;
+# the deeper queue lets a subscriber that reads absorb a stall of the machine without a
+# dropped frame (with 2 batches of express messages, a 20 ms stall lost frames).
+# A put on a queue that stays full waits `wait_before_drop` (Zenoh's default 1 ms) before it
+# drops: 100 us keeps a congested link from costing the loop a millisecond a frame.
+SERVER_TX_QUEUE = {"size": {"data": 16},
+                   "congestion_control": {"drop": {"wait_before_drop": 100}}}
+
+
 def _leaves(tree, prefix=""):
     """(path, value) for every leaf of a JSON tree: maps are walked, lists and scalars are leaves."""
     if isinstance(tree, dict) and (tree or not prefix):
@@ -58,7 +68,7 @@ def _bad_input(msg: str) -> BusError:
 
 
 def zenoh_config(listen=(), connect=(), mode: str = "peer", lease_ms: int | None = None,
-                 security=None):
+                 security=None, tx_queue: dict | None = None):
     """The session's zenoh.Config: the closed defaults, then `security` (a BusSecurity), then
     the user's file, each inserted leaf by leaf."""
     import zenoh
@@ -69,8 +79,13 @@ def zenoh_config(listen=(), connect=(), mode: str = "peer", lease_ms: int | None
         "connect": {"endpoints": list(connect)},
         "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}},
     }
+    tx = {}
     if lease_ms:
-        cfg["transport"] = {"link": {"tx": {"lease": lease_ms}}}
+        tx["lease"] = lease_ms
+    if tx_queue:
+        tx["queue"] = tx_queue
+    if tx:
+        cfg["transport"] = {"link": {"tx": tx}}
     try:
         conf = zenoh.Config.from_json5(json.dumps(cfg))
     except Exception as e:              # zenoh.ZError: a bad endpoint string
@@ -104,10 +119,10 @@ def _zenoh_reason(e: Exception) -> str:
 
 
 def open_session(listen=(), connect=(), mode: str = "peer", lease_ms: int | None = None,
-                 security=None):
+                 security=None, tx_queue: dict | None = None):
     import zenoh
 
-    cfg = zenoh_config(listen, connect, mode, lease_ms, security)
+    cfg = zenoh_config(listen, connect, mode, lease_ms, security, tx_queue)
     try:
         return zenoh.open(cfg)
     except Exception as e:              # zenoh.ZError: address in use, unreachable router

@@ -139,8 +139,10 @@ COMMAND_FIELDS = {
     "rate_deg_s": ("deg/s", "ramp rate, 0 < r <= 20"),
     "mode": ("str", "for kind = mode: re-entry " + " | ".join(GUIDANCE_MODES)
              + "; boost " + " | ".join(BOOST_GUIDANCE_MODES)),
-    "at_frame": ("int", "optional: apply exactly at this frame (not in the past)"),
-    "at_sim_time_s": ("s", "optional: apply at the first frame whose time is >= this"),
+    "at_frame": ("int", "optional: apply exactly at this frame (not in the past, not beyond the "
+                        "scenario's end: its stop time or max_time)"),
+    "at_sim_time_s": ("s", "optional: apply at the first frame whose time is >= this (not "
+                           "beyond the scenario's end)"),
     "at_event": ("str", "optional: apply at the frame boundary after this event is detected, "
                         "as a scenario's at_event command: " + " or ".join(EVENT_NAMES)
                  + " (not with at_frame or at_sim_time_s; rejected once the event happened)"),
@@ -161,17 +163,20 @@ ACK_FIELDS = {
 CONTROL_OPS = {
     "pause": "stop stepping (state republished at 1 Hz with run_state = paused)",
     "resume": "continue",
-    "step": "while paused, advance `n` frames (1 <= n <= 100,000)",
+    "step": "while paused, advance `n` frames (1 <= n <= STEP_MAX_N), in slices of at most "
+            "STEP_SLICE_S wall seconds; any other control that arrives ends the step early "
+            "(the reply's `stepped` says how far it got, `interrupted_by` by what)",
     "speed": "`value`: 0.1..100, or \"max\" (as fast as possible)",
     "reset": "back to the scenario's initial state; a new epoch",
     "snapshot": "save the full simulation state; the reply carries its `snapshot_id`",
     "restore": "restore `snapshot_id` (a new epoch); never from a client payload",
+    "delete": "forget the snapshot `snapshot_id` (frees one of the MAX_SNAPSHOTS places)",
     "stop": "end the session cleanly (trailer written) and exit",
     "seek": "replay --publish only: jump to sim time `value` s",
 }
 CONTROL_FIELDS = {"v": ("int", "schema version"), "op": ("str", " | ".join(CONTROL_OPS)),
                   "n": ("int", "for step"), "value": ("x, 'max' or s", "for speed; for seek the sim time"),
-                  "snapshot_id": ("str", "for restore"), "origin": ("str", "who sent it")}
+                  "snapshot_id": ("str", "for restore and delete"), "origin": ("str", "who sent it")}
 STATS_FIELDS = {
     "v": ("int", "schema version"), "frames": ("int", "frames stepped since start"),
     "frame": ("int", "current frame"), "epoch": ("int", "current epoch"),
@@ -187,6 +192,14 @@ STATS_FIELDS = {
     "commands_accepted": ("int", "since start"), "commands_rejected": ("int", "since start"),
     "controls_rejected": ("int", "since start"),
     "queue_rejected": ("int", "commands refused because the queue was full (flood)"),
+    "pending_rejected": ("int", "commands refused because too many wait for a later frame "
+                                "(MAX_PENDING_PER_ORIGIN, MAX_PENDING_TOTAL)"),
+    "horizon_rejected": ("int", "commands refused for a frame beyond the scenario's end"),
+    "control_queue_rejected": ("int", "controls refused because the control queue was full"),
+    "snapshots_rejected": ("int", "snapshots refused: MAX_SNAPSHOTS are held"),
+    "callback_errors": ("int", "unexpected errors inside a Zenoh callback (answered, counted)"),
+    "publish_dropped": ("int", "events, acks and replies dropped because the outbox was full "
+                               "(a subscriber that does not read)"),
     "speed": ("x or 'max'", "speed factor"), "every": ("int", "publishing decimation"),
 }
 EVENT_KINDS = {
@@ -200,6 +213,8 @@ EVENT_KINDS = {
     "clock_slip": "overrun beyond the catch-up bound: sim time slipped against the wall clock",
     "mach_floor": "Mach fell below 2: the hypersonic aerodynamics are held at M = 2",
     "end": "end of scenario (reason, end state)",
+    "recording_failed": "the session file could not be written (data.error, data.path): "
+                        "recording is off, the flight goes on, the server exits 3 at the end",
 }
 EVENT_FIELDS = {"v": ("int", "schema version"), "kind": ("str", "EVENT_KINDS"),
                 "epoch": ("int", ""), "frame": ("int", ""), "t_s": ("s", ""),
@@ -213,8 +228,31 @@ STATUS_FIELDS = {
     "rate_hz": ("Hz", "frame rate"), "dt_s": ("s", "integration step"),
     "every": ("int", "publishing decimation"), "session_file": ("str", "recording file name (not its folder)"),
     "software_version": ("str", ""), "endpoints": ("list", "listen endpoints, without options after `#`"),
-    "snapshots": ("list", "snapshot ids held in memory"),
+    "snapshots": ("list", "snapshot ids held in memory (at most MAX_SNAPSHOTS)"),
+    "recording": ("bool", "false once a write error turned recording off"),
 }
+
+# Bounds on what clients can make the server hold or do (the untrusted-input rules of docs/protocol.md): each
+# refusal is counted in `stats`, so a flood costs the loop a bounded amount per frame.
+LIMITS = {
+    "MAX_PAYLOAD_BYTES": (MAX_PAYLOAD_BYTES, "bytes in one `cmd` or `control` payload"),
+    "MAX_QUEUED_COMMANDS": (512, "commands received and not yet handled at a frame boundary"),
+    "MAX_QUEUED_CONTROLS": (64, "controls received and not yet handled"),
+    "MAX_PENDING_PER_ORIGIN": (256, "commands of one origin waiting for a later frame or an event"),
+    "MAX_PENDING_TOTAL": (1024, "commands of all origins waiting for a later frame or an event"),
+    "MAX_SNAPSHOTS": (16, "snapshots held in memory (`delete` frees one)"),
+    "STEP_MAX_N": (100_000, "frames in one `step`"),
+    "STEP_SLICE_S": (0.005, "wall seconds of stepping between two services of the controls"),
+    "OUTBOX": (4096, "events, acks and replies waiting for the publishing thread"),
+}
+MAX_QUEUED_COMMANDS = LIMITS["MAX_QUEUED_COMMANDS"][0]
+MAX_QUEUED_CONTROLS = LIMITS["MAX_QUEUED_CONTROLS"][0]
+MAX_PENDING_PER_ORIGIN = LIMITS["MAX_PENDING_PER_ORIGIN"][0]
+MAX_PENDING_TOTAL = LIMITS["MAX_PENDING_TOTAL"][0]
+MAX_SNAPSHOTS = LIMITS["MAX_SNAPSHOTS"][0]
+STEP_MAX_N = LIMITS["STEP_MAX_N"][0]
+STEP_SLICE_S = LIMITS["STEP_SLICE_S"][0]
+OUTBOX = LIMITS["OUTBOX"][0]
 
 # limits that raise events (docs/model/reentry.md 11.1)
 HEATING_LIMIT_BTU_FT2_S = 200.0
@@ -263,6 +301,14 @@ def protocol_markdown() -> str:
     out += ["", "## Events (`events`)", ""] + table(EVENT_FIELDS)
     out += ["", "| kind | meaning |", "|---|---|"] + [f"| `{k}` | {m} |" for k, m in EVENT_KINDS.items()]
     out += ["", "## Status (`status`, queryable)", ""] + table(STATUS_FIELDS)
+    out += ["", "## Limits", "", "What one client can make the server hold or do; beyond "
+            "each, a rejection with a reason and a counter in `stats`. State is published with "
+            "congestion control DROP, and events, acks and control replies go through a "
+            "bounded outbox on their own thread, so a subscriber that does not read costs the "
+            "loop nothing (it misses frames instead).", "",
+            "| limit | value | what |", "|---|---|---|"]
+    out += [f"| `{k}` | {v:,} | {m} |" if isinstance(v, int) else f"| `{k}` | {v:g} | {m} |"
+            for k, (v, m) in LIMITS.items()]
     out += ["", "## Changes", ""] + [f"- schema version {v}: {what}" for v, what in WIRE_CHANGES]
     return "\n".join(out) + "\n"
 

@@ -24,6 +24,9 @@ def fly_to_outputs(sim, scenario, doc, out, script, every_s, row, header_extra=N
     sample = (lambda s: rows.append(row(s))) if out and out.endswith(".csv") else None
     fast_time.fly(sim, script=script, recorder=recorder, sample=sample, every_s=every_s,
                   warn=lambda m: print(m, file=sys.stderr))
+    if recorder is not None and recorder.failed:
+        raise UserError(f"--out: recording stopped: {recorder.failed} (the file replays up to "
+                        "its last complete record)", code=3)
     if rows:
         try:
             fast_time.write_csv(out, rows)

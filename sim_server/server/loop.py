@@ -2,8 +2,16 @@
 
 Threads: Zenoh delivers `cmd`, `control` and `status` on its own threads. Those callbacks only
 decode, validate and enqueue (bounded), or answer from the latest published status, so
-nothing a client does can stall a frame. The main thread owns the Simulation: at each frame
-boundary it drains the queues, applies what is due, publishes and records.
+nothing a client does can stall a frame; each answers whatever it is sent (an unexpected error
+is answered and counted, never raised into Zenoh). The main thread owns the Simulation: at each
+frame boundary it handles what was queued before that boundary (not what arrives meanwhile),
+applies what is due, publishes and records. State is published with congestion control DROP;
+events, acks and replies go through a bounded outbox thread (sim_server.server.outbox), so a
+subscriber that does not read never blocks the loop. The bounds are schema.LIMITS.
+
+A session file that cannot be written (a full disk) turns recording off with a
+`recording_failed` event and one line on stderr; the flight goes on (the pilot is not cut off
+mid-flight) and the server exits 3 when it stops, since the recording is incomplete.
 """
 from __future__ import annotations
 
@@ -11,6 +19,7 @@ import collections
 import math
 import os
 import signal
+import sys
 import threading
 import time
 from dataclasses import asdict
@@ -18,9 +27,10 @@ from dataclasses import asdict
 import msgpack
 
 from sim_server import schema, vehicles
-from sim_server.bus import open_session, public_endpoints
+from sim_server.bus import SERVER_TX_QUEUE, open_session, public_endpoints
 from sim_server.commands import PendingCommand
 from sim_server.core import Core
+from sim_server.server.outbox import Outbox
 from sim_server.server.pacing import Pacer
 from sim_server.server.validate import (Rejected, bind_origin, bound_name, parse_command,
                                         parse_control)
@@ -29,7 +39,6 @@ from sim_server.session.writer import SessionWriter, _plain
 from sim_server.simulation import Simulation
 from sim_server.version import __version__
 
-MAX_QUEUE = 512                 # commands waiting for a frame boundary; beyond: rejected
 MAX_PUBLISH_FPS = 1000.0        # publish every frame up to this many frames per wall second
 
 
@@ -49,6 +58,12 @@ def _salvage_ids(payload) -> tuple[str, str]:
         v = d.get(k)
         out.append(v[:128] if isinstance(v, str) and v.isprintable() else "")
     return out[0], out[1]
+
+
+# the refusal counters of `stats` besides commands_rejected and controls_rejected
+_REFUSAL_COUNTERS = ("queue_rejected", "pending_rejected", "horizon_rejected",
+                     "control_queue_rejected", "snapshots_rejected", "callback_errors",
+                     "publish_dropped")
 
 
 def _pct(xs, p):
@@ -85,6 +100,11 @@ class Server:
         self._lock = threading.Lock()
         self.counters = collections.Counter()
         self._snapshots: dict = {}
+        self._snap_seq = 0
+        self._stepping = None           # a `step` in progress: [control, query, n_done]
+        self._status_bytes = None       # the packed status, made once per change, on demand
+        self.recording_error = ""
+        self.outbox = None
         self._clients: set = set()
         self._status: dict = {}
         self._lateness: list = []
@@ -105,6 +125,7 @@ class Server:
             while os.path.exists(self.session_path):
                 self.session_path = os.path.join(sessions_dir, f"{self.sim_id}_{stamp}Z-{n}.msgpack")
                 n += 1
+            os.makedirs(sessions_dir, exist_ok=True)
             self.writer = SessionWriter.create(self.session_path, scenario, self.sim, "serve",
                                                doc=doc, sim_id=self.sim_id,
                                                state_rate_hz=state_rate_hz, parent=parent,
@@ -129,25 +150,46 @@ class Server:
     def open(self) -> None:
         import zenoh
 
-        self.z = open_session(self.listen, self.connect, security=self.security)
+        self.z = open_session(self.listen, self.connect, security=self.security,
+                              tx_queue=SERVER_TX_QUEUE)
         k = lambda s: schema.key(self.sim_id, s)   # noqa: E731
-        block = zenoh.CongestionControl.BLOCK
-        self.pub_state = self.z.declare_publisher(k("state"), express=True, congestion_control=block)
+        block, drop = zenoh.CongestionControl.BLOCK, zenoh.CongestionControl.DROP
+        # state from the loop itself: DROP, so a subscriber that does not read misses frames
+        # instead of holding the loop (BLOCK waited up to Zenoh's 5 s close timeout); not
+        # express, so frames share batches and the queue holds seconds of them, not two
+        self.pub_state = self.z.declare_publisher(k("state"), congestion_control=drop)
+        self.pub_stats = self.z.declare_publisher(k("stats"), congestion_control=drop)
+        # every message counts: BLOCK, but sent from the outbox thread
         self.pub_events = self.z.declare_publisher(k("events"), congestion_control=block)
-        self.pub_stats = self.z.declare_publisher(k("stats"))
         self.pub_ack = self.z.declare_publisher(k("ack"), congestion_control=block)
+        self.outbox = Outbox(schema.OUTBOX, lambda: self._count("publish_dropped"))
         # cmd/<name> and control/<name>: the name is the sender's authenticated identity
         # where an ACL binds it (sim_server/access_control.py); plain cmd and control carry a
         # self-declared origin (loopback, no ACL)
         for key in (k("cmd"), k("cmd/*")):
-            self.z.declare_subscriber(key, self._on_cmd_put)
-            self.z.declare_queryable(key, self._on_cmd_query)
+            self.z.declare_subscriber(key, self._guarded(self._on_cmd_put))
+            self.z.declare_queryable(key, self._guarded(self._on_cmd_query))
         for key in (k("control"), k("control/*")):
-            self.z.declare_queryable(key, self._on_control)
-        self.z.declare_queryable(k("status"), self._on_status)
+            self.z.declare_queryable(key, self._guarded(self._on_control))
+        self.z.declare_queryable(k("status"), self._guarded(self._on_status))
         self._token = self.z.liveliness().declare_token(k("alive/server"))
-        self.z.liveliness().declare_subscriber(k("alive/client/**"), self._on_liveliness, history=True)
+        self.z.liveliness().declare_subscriber(k("alive/client/**"),
+                                               self._guarded(self._on_liveliness), history=True)
         self._publish_status()
+
+    def _guarded(self, fn):
+        """A Zenoh callback that answers whatever it is sent: an unexpected error is counted
+        and, for a query, answered with a rejection; it never reaches Zenoh as a traceback."""
+        def cb(arg):
+            try:
+                fn(arg)
+            except Exception as e:          # noqa: BLE001 - a client must not crash a callback
+                self._count("callback_errors")
+                if hasattr(arg, "reply"):
+                    self._reply(arg, {"v": schema.SCHEMA_VERSION, "ok": False, "accepted": False,
+                                      "reason": f"internal: {type(e).__name__} (counted)"},
+                                direct=True)
+        return cb
 
     def _on_liveliness(self, sample) -> None:
         import zenoh
@@ -171,14 +213,15 @@ class Server:
                 self.counters["commands_rejected"] += 1
             cid, origin = _salvage_ids(payload)
             origin = bound_name(key_expr) or origin
-            self._reply(query, self._reject_ack(cid, origin, str(e)))
+            self._reply(query, self._reject_ack(cid, origin, str(e)), direct=True)
             return
-        if len(self._cmds) >= MAX_QUEUE:
+        if len(self._cmds) >= schema.MAX_QUEUED_COMMANDS:
             with self._lock:
                 self.counters["commands_rejected"] += 1
                 self.counters["queue_rejected"] += 1
-            self._reply(query, self._reject_ack(cmd.id, cmd.origin,
-                                                f"queue full ({MAX_QUEUE} commands waiting)"))
+            self._reply(query, self._reject_ack(
+                cmd.id, cmd.origin, f"queue full ({schema.MAX_QUEUED_COMMANDS} commands waiting)"),
+                direct=True)
             return
         self._cmds.append((cmd, query))
 
@@ -196,18 +239,35 @@ class Server:
         except Rejected as e:
             with self._lock:
                 self.counters["controls_rejected"] += 1
-            self._reply(query, {"v": schema.SCHEMA_VERSION, "ok": False, "reason": str(e)})
+            self._reply(query, {"v": schema.SCHEMA_VERSION, "ok": False, "reason": str(e)},
+                        direct=True)
             return
-        if len(self._ctls) >= 64:
-            self._reply(query, {"v": schema.SCHEMA_VERSION, "ok": False, "reason": "control queue full"})
+        if len(self._ctls) >= schema.MAX_QUEUED_CONTROLS:
+            with self._lock:
+                self.counters["controls_rejected"] += 1
+                self.counters["control_queue_rejected"] += 1
+            self._reply(query, {"v": schema.SCHEMA_VERSION, "ok": False, "reason":
+                                f"control queue full ({schema.MAX_QUEUED_CONTROLS} waiting)"},
+                        direct=True)
             return
         self._ctls.append((ctl, query))
 
     def _on_status(self, query) -> None:
-        self._reply(query, self._status)
+        data = self._status_bytes
+        if data is None:        # packed once per change, however many ask
+            data = self._status_bytes = msgpack.packb(self._status, use_bin_type=True)
+        self._send(query, data)
 
-    def _reply(self, query, msg: dict) -> None:
+    def _reply(self, query, msg: dict, direct: bool = False) -> None:
+        """Answer a query (or, for a put, publish the ack). From a Zenoh callback (`direct`)
+        at once; from the loop through the outbox, so a congested asker cannot hold a frame."""
         data = msgpack.packb(msg, use_bin_type=True)
+        if direct or self.outbox is None:
+            self._send(query, data)
+        else:
+            self.outbox.send(self._send, query, data)
+
+    def _send(self, query, data: bytes) -> None:
         try:
             if query is None:
                 self.pub_ack.put(data)
@@ -226,6 +286,14 @@ class Server:
     def request_stop(self, *_a) -> None:
         self._stop.set()
 
+    def on_signal(self, *_a) -> None:
+        """SIGTERM / SIGINT: stop cleanly; if closing is held up (a blocked link, a disk that
+        hangs), leave anyway within 2 s: the session file is flushed every second."""
+        self._stop.set()
+        t = threading.Timer(1.8, _hard_exit, args=(self.session_path,))
+        t.daemon = True
+        t.start()
+
     def _update_every(self) -> None:
         fps = self.rate_hz * self.pacer.speed if self.pacer.speed is not None else 20_000.0
         self.every = max(1, math.ceil(fps / MAX_PUBLISH_FPS))
@@ -238,6 +306,9 @@ class Server:
         so state k shows them), publish and record state k; then wait for frame k+1's
         deadline and step."""
         sim = self.sim
+        # the loop thread waits for the GIL at every wake-up; with Zenoh's threads running
+        # callbacks (a burst of queries) the default 5 ms switch interval held each frame
+        sys.setswitchinterval(0.0002)
         self._drain_commands()
         self._events_sent = len(sim.events)        # a resumed core's history is not news
         self._publish_frame(force=True)
@@ -247,10 +318,13 @@ class Server:
                 self._drain_controls()
                 if self._stop.is_set():
                     break
-                if self.run_state == "running" and not sim.ended:
-                    lateness, slipped = self.pacer.wait_for_next(self._interrupted)
-                    if self._ctls or self._stop.is_set():
+                if self._stepping is not None:
+                    self._step_slice()
+                elif self.run_state == "running" and not sim.ended:
+                    due = self.pacer.wait_for_next(self._interrupted)
+                    if due is None:             # a control or stop arrived: serve it first
                         continue
+                    lateness, slipped = due
                     c0 = time.thread_time()
                     sim.step_frame()
                     self._frames_stepped += 1
@@ -278,13 +352,28 @@ class Server:
                         last_idle_pub = now
                     if self.writer is not None:
                         self.writer.after_frame(sim, self._state_extra())
+                        self._check_writer()
                 now = time.monotonic()
                 if now - last_stats >= 1.0:
                     self._publish_stats()
                     last_stats = now
         finally:
             self.close()
-        return 0
+        return 3 if self.recording_error else 0
+
+    def _check_writer(self) -> None:
+        """After a write: a failed writer (a full disk) is dropped, said once, and the
+        flight goes on unrecorded."""
+        w = self.writer
+        if w is None or not w.failed:
+            return
+        self.writer = None
+        self.recording_error = w.failed
+        print(f"udoftt serve: recording stopped: {w.failed}; the flight goes on unrecorded, "
+              f"{w.path} replays up to its last complete record", file=sys.stderr, flush=True)
+        self._emit_event("recording_failed", {"error": w.failed, "path": w.path,
+                                              "records": w.records})
+        self._publish_status()
 
     def _interrupted(self) -> bool:
         return bool(self._ctls) or self._stop.is_set()
@@ -307,6 +396,7 @@ class Server:
                 self._put_state(out, packed)
         if self.writer is not None:
             self.writer.after_frame(sim, self._state_extra(), packed=packed if record else None)
+            self._check_writer()
         self._publish_core_events()
 
     def _pack_state(self, out: dict) -> bytes:
@@ -323,7 +413,10 @@ class Server:
 
     def _put_state(self, out: dict, packed: bytes) -> None:
         self._check_limits(out)
-        self.pub_state.put(packed)
+        try:
+            self.pub_state.put(packed)
+        except Exception:           # the session is closing
+            pass
         self._publish_status()
 
     def _publish_frame(self, force: bool = False) -> dict:
@@ -339,8 +432,10 @@ class Server:
             **self._status_static,
             "t_s": sim.t_s, "frame": sim.frame, "epoch": sim.epoch, "speed": self._speed_value(),
             "run_state": self.run_state, "every": self.every,
-            "snapshots": sorted(self._snapshots),
+            "snapshots": list(self._snapshots),
+            "recording": self.writer is not None,
         }
+        self._status_bytes = None
 
     def _publish_stats(self) -> None:
         lat = self._lateness[-5000:]
@@ -362,18 +457,27 @@ class Server:
                  "commands_accepted": c.get("commands_accepted", 0),
                  "commands_rejected": c.get("commands_rejected", 0),
                  "controls_rejected": c.get("controls_rejected", 0),
-                 "queue_rejected": c.get("queue_rejected", 0),
                  "speed": self._speed_value(), "every": self.every}
-        self.pub_stats.put(msgpack.packb(stats, use_bin_type=True))
+        for key in _REFUSAL_COUNTERS:
+            stats[key] = c.get(key, 0)
+        try:
+            self.pub_stats.put(msgpack.packb(stats, use_bin_type=True))
+        except Exception:
+            pass
         self.last_stats = stats
 
     def _emit_event(self, kind: str, data: dict | None = None) -> None:
         sim = self.sim
         msg = {"v": schema.SCHEMA_VERSION, "kind": kind, "epoch": sim.epoch, "frame": sim.frame,
                "t_s": sim.t_s, "data": _plain(data or {})}
-        self.pub_events.put(msgpack.packb(msg, use_bin_type=True))
+        self._put_event(msgpack.packb(msg, use_bin_type=True))
         if self.writer is not None:
             self.writer.write({"type": "event", "server": True, **msg})
+            self._check_writer()
+
+    def _put_event(self, data: bytes) -> None:
+        if self.outbox is not None:
+            self.outbox.send(self.pub_events.put, data)
 
     def _publish_core_events(self) -> None:
         events = self.sim.events
@@ -382,7 +486,7 @@ class Server:
         while self._events_sent < len(events):
             e = events[self._events_sent]
             msg = {"v": schema.SCHEMA_VERSION, "epoch": self.sim.epoch, **_plain(e.to_record())}
-            self.pub_events.put(msgpack.packb(msg, use_bin_type=True))
+            self._put_event(msgpack.packb(msg, use_bin_type=True))
             self._events_sent += 1
 
     def _check_limits(self, out: dict) -> None:
@@ -402,11 +506,15 @@ class Server:
 
     # ----- commands and controls at the frame boundary ---------------------------------------
     def _drain_commands(self) -> int:
-        """Schedule what arrived; untagged commands take effect at this boundary. Returns how
-        many were accepted."""
+        """Schedule what arrived before this boundary (what arrives meanwhile waits for the
+        next one, so a flood cannot hold a frame); untagged commands take effect at this
+        boundary. Returns how many were accepted."""
         sim = self.sim
         accepted = 0
-        while self._cmds:
+        n = len(self._cmds)
+        waiting = sim.pending_by_origin() if n else None
+        total = sum(waiting.values()) if n else 0
+        for _ in range(n):
             cmd, query = self._cmds.popleft()
             if sim.ended:
                 self._count("commands_rejected")
@@ -419,20 +527,43 @@ class Server:
                                                     f"mode.mode: this vehicle flies "
                                                     f"{', '.join(modes)}, not {cmd.mode!r}"))
                 continue
+            origin = cmd.origin or "anonymous"
+            frame = sim.frame
+            if cmd.at_event is None:
+                end_s = sim.end_time_s()
+                if cmd.at_sim_time_s is not None and cmd.at_sim_time_s > end_s:
+                    self._refuse_beyond(cmd, query, f"at_sim_time_s {cmd.at_sim_time_s:g} s", end_s)
+                    continue
+                if cmd.at_frame is not None:
+                    frame = cmd.at_frame
+                elif cmd.at_sim_time_s is not None:
+                    frame = sim.frame_at_or_after(cmd.at_sim_time_s)
+                if frame < sim.frame:
+                    self._count("commands_rejected")
+                    self._reply(query, self._reject_ack(cmd.id, cmd.origin,
+                                                        f"{cmd.kind}: frame {frame} is in the past "
+                                                        f"(now {sim.frame})"))
+                    continue
+                if frame > sim.horizon_frame():
+                    self._refuse_beyond(cmd, query, f"at_frame {frame}", end_s)
+                    continue
+            later = cmd.at_event is not None or frame > sim.frame
+            if later and (waiting[origin] >= schema.MAX_PENDING_PER_ORIGIN
+                          or total >= schema.MAX_PENDING_TOTAL):
+                self._count("commands_rejected")
+                self._count("pending_rejected")
+                which = (f"origin {origin!r} has {waiting[origin]}"
+                         if waiting[origin] >= schema.MAX_PENDING_PER_ORIGIN
+                         else f"{total} commands of all origins")
+                self._reply(query, self._reject_ack(
+                    cmd.id, cmd.origin, f"{cmd.kind}: {which} waiting for a later frame (at most "
+                    f"{schema.MAX_PENDING_PER_ORIGIN} per origin, {schema.MAX_PENDING_TOTAL} in all)"))
+                continue
+            if later:
+                waiting[origin] += 1
+                total += 1
             if cmd.at_event is not None:
                 self._schedule_on_event(cmd, query)
-                continue
-            if cmd.at_frame is not None:
-                frame = cmd.at_frame
-            elif cmd.at_sim_time_s is not None:
-                frame = sim.frame_at_or_after(cmd.at_sim_time_s)
-            else:
-                frame = sim.frame
-            if frame < sim.frame:
-                self._count("commands_rejected")
-                self._reply(query, self._reject_ack(cmd.id, cmd.origin,
-                                                    f"{cmd.kind}: frame {frame} is in the past "
-                                                    f"(now {sim.frame})"))
                 continue
             pc = PendingCommand(cmd.kind, cmd.op, math.radians(cmd.value_deg),
                                 math.radians(cmd.rate_deg_s), cmd.mode, cmd.id,
@@ -445,6 +576,13 @@ class Server:
             if sim.ended:             # an abort
                 self.run_state = "ended"
         return accepted
+
+    def _refuse_beyond(self, cmd, query, what: str, end_s: float) -> None:
+        self._count("commands_rejected")
+        self._count("horizon_rejected")
+        self._reply(query, self._reject_ack(
+            cmd.id, cmd.origin, f"{cmd.kind}: {what} is beyond the scenario's end "
+            f"(t = {end_s:g} s, frame {self.sim.horizon_frame()})"))
 
     def _schedule_on_event(self, cmd, query) -> None:
         """An event-relative command (a script's `at first altitude minimum ...`): into the
@@ -468,13 +606,53 @@ class Server:
             self.counters[key] += 1
 
     def _drain_controls(self) -> None:
-        while self._ctls:
+        for _ in range(len(self._ctls)):        # what was queued before this boundary
             ctl, query = self._ctls.popleft()
+            if self._stepping is not None:      # any control ends a step in progress
+                self._end_step(interrupted_by=ctl.op)
+            if ctl.op == "step" and self.run_state == "paused":
+                self._stepping = [ctl, query, 0]
+                continue
             self._reply(query, self._do_control(ctl))
+
+    def _step_slice(self) -> None:
+        """Step a `step` control for at most STEP_SLICE_S of wall time, then let the loop
+        serve controls, commands and status again."""
+        ctl, _query, done = self._stepping
+        sim = self.sim
+        t_end = time.monotonic() + schema.STEP_SLICE_S
+        alive = True
+        while done < ctl.n and alive:
+            alive = sim.step_frame()
+            done += 1
+            self._frames_stepped += 1
+            self._drain_commands()
+            self._after_frame()
+            if time.monotonic() >= t_end:
+                break
+        self._stepping[2] = done
+        if done >= ctl.n or not alive or sim.ended:
+            self._end_step()
+
+    def _end_step(self, interrupted_by: str | None = None) -> None:
+        ctl, query, done = self._stepping
+        self._stepping = None
+        sim = self.sim
+        self._record_control("step", {"n": done})
+        self._publish_frame(force=True)
+        if sim.ended:
+            self.run_state = "ended"
+        ok = {"v": schema.SCHEMA_VERSION, "ok": True, "op": "step", "stepped": done}
+        if interrupted_by is not None:
+            ok["interrupted_by"] = interrupted_by
+        ok.update(frame=sim.frame, epoch=sim.epoch, t_s=sim.t_s, run_state=self.run_state)
+        self._publish_status()
+        self._reply(query, ok)
 
     def _record_control(self, action: str, data: dict | None = None) -> None:
         if self.writer is not None:
             self.writer.write_control(action, self.sim.frame, self.sim.epoch, data)
+            self._check_writer()
 
     def _do_control(self, ctl) -> dict:
         sim = self.sim
@@ -491,23 +669,8 @@ class Server:
                 self.pacer.resume()
                 self._record_control("resume")
                 self._emit_event("resumed", {"origin": ctl.origin})
-        elif ctl.op == "step":
-            if self.run_state != "paused":
-                return {**ok, "ok": False, "reason": "step: pause first"}
-            n = 0
-            for _ in range(ctl.n):
-                alive = sim.step_frame()
-                n += 1
-                self._frames_stepped += 1
-                self._drain_commands()
-                self._after_frame()
-                if not alive:
-                    break
-            self._record_control("step", {"n": n})
-            self._publish_frame(force=True)
-            if sim.ended:
-                self.run_state = "ended"
-            ok["stepped"] = n
+        elif ctl.op == "step":          # paused: started by _drain_controls
+            return {**ok, "ok": False, "reason": "step: pause first"}
         elif ctl.op == "speed":
             self.pacer.set_speed(ctl.speed)
             self._update_every()
@@ -517,7 +680,12 @@ class Server:
             sim.reset()
             self._after_reset("reset", {})
         elif ctl.op == "snapshot":
-            sid = f"snap-{len(self._snapshots) + 1}"
+            if len(self._snapshots) >= schema.MAX_SNAPSHOTS:
+                self._count("snapshots_rejected")
+                return {**ok, "ok": False, "reason": f"snapshot: {schema.MAX_SNAPSHOTS} are held "
+                        f"(the limit); delete one first ({', '.join(self._snapshots)})"}
+            self._snap_seq += 1
+            sid = f"snap-{self._snap_seq}"
             self._snapshots[sid] = (sim.snapshot(), self.run_state)
             self._record_control("snapshot", {"snapshot_id": sid})
             ok["snapshot_id"] = sid
@@ -526,9 +694,14 @@ class Server:
             held = self._snapshots.get(ctl.snapshot_id)
             if held is None:
                 return {**ok, "ok": False, "reason": f"restore.snapshot_id: no snapshot "
-                        f"{ctl.snapshot_id!r} (have {', '.join(sorted(self._snapshots)) or 'none'})"}
+                        f"{ctl.snapshot_id!r} (have {', '.join(self._snapshots) or 'none'})"}
             sim.restore(held[0])
             self._after_reset("restored", {"snapshot_id": ctl.snapshot_id})
+        elif ctl.op == "delete":
+            if self._snapshots.pop(ctl.snapshot_id, None) is None:
+                return {**ok, "ok": False, "reason": f"delete.snapshot_id: no snapshot "
+                        f"{ctl.snapshot_id!r} (have {', '.join(self._snapshots) or 'none'})"}
+            self._record_control("delete", {"snapshot_id": ctl.snapshot_id})
         elif ctl.op == "stop":
             self._stop.set()
         elif ctl.op == "seek":
@@ -560,11 +733,21 @@ class Server:
                            "overruns_total": self.pacer.overruns_total, "slips": self.pacer.slips,
                            "frames": self._frames_stepped}, f)
             self.stats_dump = None
+        if self._stepping is not None:
+            self._end_step(interrupted_by="stop")
         if self.writer is not None:
             stats = getattr(self, "last_stats", {})
-            self.writer.close(self.sim, {"overruns_total": self.pacer.overruns_total,
-                                         "slips": self.pacer.slips, "last_stats": stats})
-            self.writer = None
+            w, self.writer = self.writer, None
+            w.close(self.sim, {"overruns_total": self.pacer.overruns_total,
+                               "slips": self.pacer.slips, "last_stats": stats})
+            if w.failed and not self.recording_error:
+                self.recording_error = w.failed
+                print(f"udoftt serve: recording stopped: {w.failed} (the trailer was not "
+                      f"written; {w.path} replays up to its last complete record)",
+                      file=sys.stderr, flush=True)
+        if self.outbox is not None:
+            self.outbox.close(0.5)          # the last replies (e.g. to `stop`), if they can go
+            self.outbox = None
         z = getattr(self, "z", None)
         if z is not None:
             try:
@@ -574,6 +757,12 @@ class Server:
             self.z = None
 
 
+def _hard_exit(path) -> None:
+    print("udoftt serve: closing took longer than 2 s after the signal; exiting now "
+          f"({path or 'no session'} is flushed up to the last second)", file=sys.stderr, flush=True)
+    os._exit(3)
+
+
 def install_signal_handlers(server: Server) -> None:
-    signal.signal(signal.SIGTERM, server.request_stop)
-    signal.signal(signal.SIGINT, server.request_stop)
+    signal.signal(signal.SIGTERM, server.on_signal)
+    signal.signal(signal.SIGINT, server.on_signal)

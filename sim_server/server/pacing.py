@@ -38,12 +38,13 @@ class Pacer:
     def frame_period_wall_s(self) -> float:
         return 0.0 if self.speed is None else self.period_s / self.speed
 
-    def wait_for_next(self, poll=None) -> tuple[float, bool]:
+    def wait_for_next(self, poll=None) -> tuple[float, bool] | None:
         """Block until the next frame is due. Returns (lateness_s, slipped).
 
         `poll` is called while sleeping (at most every ~5 ms) so the caller can service its
-        queues; if it returns True the wait ends early (e.g. a pause or stop arrived) and the
-        frame is not counted.
+        queues; if it returns True the wait ends early (e.g. a pause or stop arrived), the
+        frame is not counted and None is returned. Once the frame is due it is stepped
+        whatever arrives: a stream of controls cannot starve the frames.
         """
         if self.speed is None:
             self._n += 1
@@ -53,7 +54,7 @@ class Pacer:
         now = time.monotonic()
         while now < deadline - SPIN_S:
             if poll is not None and poll():
-                return 0.0, False
+                return None
             time.sleep(min(0.005, deadline - SPIN_S - now))
             now = time.monotonic()
         while now < deadline:

@@ -84,6 +84,16 @@ def _string(d: dict, key: str, where: str, pattern=_ID_RE, default: str = "") ->
     return x
 
 
+def _choice(d: dict, key: str, where: str, options, default=None):
+    """A string field that must be one of `options`: anything else (a list, a map, a number)
+    is rejected with the field named, never a TypeError from a membership test."""
+    x = d.get(key, default)
+    if not isinstance(x, str) or x not in options:
+        shown = f"{x!r:.40}" if isinstance(x, (str, int, float)) or x is None else _tname(x)
+        raise Rejected(f"{where}{key}: expected one of {', '.join(options)}, got {shown}")
+    return x
+
+
 def _version(d: dict) -> None:
     v = d.get("v")
     if isinstance(v, bool) or v != schema.SCHEMA_VERSION:
@@ -103,9 +113,7 @@ def parse_command(buf) -> Command:
     d = decode_map(buf)
     _unknown(d, _CMD_FIELDS)
     _version(d)
-    kind = d.get("kind")
-    if kind not in schema.COMMAND_KINDS:
-        raise Rejected(f"kind: expected one of {', '.join(schema.COMMAND_KINDS)}, got {kind!r:.40}")
+    kind = _choice(d, "kind", "", schema.COMMAND_KINDS)
     cid = _string(d, "id", kind)
     origin = _string(d, "origin", kind)
     if len(origin) > 64:
@@ -114,10 +122,7 @@ def parse_command(buf) -> Command:
     if sum(k in d for k in ("at_frame", "at_sim_time_s", "at_event")) > 1:
         raise Rejected(f"{kind}: give at most one of at_frame, at_sim_time_s, at_event")
     if "at_event" in d:
-        at_event = d["at_event"]
-        if at_event not in schema.EVENT_NAMES:
-            raise Rejected(f"{kind}.at_event: expected one of {', '.join(schema.EVENT_NAMES)}, "
-                           f"got {at_event!r:.40}")
+        at_event = _choice(d, "at_event", f"{kind}.", schema.EVENT_NAMES)
     if "at_frame" in d:
         f = d["at_frame"]
         if isinstance(f, bool) or not isinstance(f, int) or f < 0 or f > 2 ** 53:
@@ -128,9 +133,7 @@ def parse_command(buf) -> Command:
         if at_t < 0.0 or at_t > 1e9:
             raise Rejected(f"{kind}.at_sim_time_s: expected 0 .. 1e9 s, got {at_t:g}")
     if kind in ("alpha", "beta", "bank"):
-        op = d.get("op")
-        if op not in schema.COMMAND_OPS:
-            raise Rejected(f"{kind}.op: expected one of {', '.join(schema.COMMAND_OPS)}, got {op!r:.40}")
+        op = _choice(d, "op", f"{kind}.", schema.COMMAND_OPS)
         if "mode" in d:
             raise Rejected(f"{kind}.mode: only for kind = mode")
         value = _number(d, "value_deg", kind)
@@ -152,11 +155,9 @@ def parse_command(buf) -> Command:
         if k in d:
             raise Rejected(f"{kind}.{k}: not used by kind = {kind}")
     if kind == "mode":
-        mode = d.get("mode")
         modes = schema.GUIDANCE_MODES + tuple(m for m in schema.BOOST_GUIDANCE_MODES
                                               if m not in schema.GUIDANCE_MODES)
-        if mode not in modes:
-            raise Rejected(f"mode.mode: expected one of {', '.join(modes)}, got {mode!r:.40}")
+        mode = _choice(d, "mode", "mode.", modes)
         if d.get("op", "set") != "set":
             raise Rejected("mode.op: only set")
         return Command("mode", "set", 0.0, 0.0, mode, cid, origin, at_frame, at_t, at_event)
@@ -172,18 +173,17 @@ def parse_control(buf) -> Control:
     d = decode_map(buf)
     _unknown(d, _CTL_FIELDS)
     _version(d)
-    op = d.get("op")
-    if op not in schema.CONTROL_OPS:
-        raise Rejected(f"op: expected one of {', '.join(schema.CONTROL_OPS)}, got {op!r:.40}")
+    op = _choice(d, "op", "", tuple(schema.CONTROL_OPS))
     origin = _string(d, "origin", op)
     if op == "step":
         n = d.get("n", 1)
-        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 100_000:
-            raise Rejected(f"step.n: expected a whole number 1..100000, got {n!r:.40}")
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= schema.STEP_MAX_N:
+            raise Rejected(f"step.n: expected a whole number 1..{schema.STEP_MAX_N}, "
+                           f"got {n!r:.40}")
         return Control("step", n=n, origin=origin)
     if op == "speed":
         v = d.get("value")
-        if v == "max":
+        if isinstance(v, str) and v == "max":
             return Control("speed", speed=None, origin=origin)
         x = _number(d, "value", "speed")
         if not 0.1 <= x <= 100.0:
@@ -194,9 +194,8 @@ def parse_control(buf) -> Control:
         if not 0.0 <= x <= 1e9:
             raise Rejected(f"seek.value: {x:g} is outside 0..1e9 s")
         return Control("seek", speed=x, origin=origin)
-    if op == "restore":
-        return Control("restore", snapshot_id=_string(d, "snapshot_id", "restore", _SNAP_RE),
-                       origin=origin)
+    if op in ("restore", "delete"):
+        return Control(op, snapshot_id=_string(d, "snapshot_id", op, _SNAP_RE), origin=origin)
     for k in ("n", "value", "snapshot_id"):
         if k in d:
             raise Rejected(f"{op}.{k}: not used by op = {op}")

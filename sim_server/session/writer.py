@@ -15,7 +15,11 @@ from sim_server.version import __version__
 
 
 class SessionWriter:
-    """Append-only writer; flushed to disk at least once per `flush_every_s` of wall time."""
+    """Append-only writer; flushed to disk at least once per `flush_every_s` of wall time.
+
+    A write error (a full disk, an I/O error) never raises into the flight: the writer stops,
+    `failed` says why, and what reached the disk is a readable prefix (a torn last record is
+    ignored by the reader)."""
 
     def __init__(self, path: str, fh, state_every_frames: int, flush_every_s: float = 1.0,
                  snapshot_every_frames: int = 0):
@@ -31,6 +35,8 @@ class SessionWriter:
         self.snapshot_every_frames = snapshot_every_frames
         self._last_snapshot_key = None
         self.records = 0
+        self.failed = ""               # why writing stopped, once it has
+        self.errno = 0
 
     @classmethod
     def create(cls, path, scenario, sim, driver: str, doc: dict | None = None,
@@ -63,15 +69,44 @@ class SessionWriter:
         })
         w.write_state(sim)
         w.flush()
+        if w.failed:                   # nothing was flown: leave no empty or headless file
+            try:
+                os.remove(path)
+            except OSError:
+                pass
+            raise OSError(w.errno, w.failed.split(": ", 1)[-1])
         return w
 
+    def _fail(self, e: OSError) -> None:
+        self.errno = e.errno
+        self.failed = f"{self.path}: {e.strerror or e} after {self.records} records"
+        try:
+            self._fh.close()
+        except OSError:
+            pass
+
     def write(self, rec: dict) -> None:
-        self._fh.write(self._pk.pack(rec))
+        self.write_bytes(self._pk.pack(rec))
+
+    def write_bytes(self, data: bytes) -> None:
+        """One record already packed (the server's state frame)."""
+        if self.failed:
+            return
+        try:
+            self._fh.write(data)
+        except OSError as e:
+            self._fail(e)
+            return
         self.records += 1
 
     def flush(self) -> None:
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
+        if self.failed:
+            return
+        try:
+            self._fh.flush()
+            os.fsync(self._fh.fileno())
+        except OSError as e:
+            self._fail(e)
         self._last_flush = time.monotonic()
 
     def wants_state(self, sim) -> bool:
@@ -88,8 +123,7 @@ class SessionWriter:
             return
         self._last_state_key = key
         if packed is not None:
-            self._fh.write(packed)
-            self.records += 1
+            self.write_bytes(packed)
             return
         rec = {"type": "state", **_plain(sim.outputs() if out is None else out)}
         if extra:
@@ -147,7 +181,11 @@ class SessionWriter:
                     "events": len(sim.events), "commands": len(sim.applied),
                     **_plain(summary or {})})
         self.flush()
-        self._fh.close()
+        if not self.failed:
+            try:
+                self._fh.close()
+            except OSError as e:
+                self._fail(e)
 
 
 def _numba_version() -> str | None:
