@@ -34,7 +34,7 @@ BARE_PACER = """
 import sys, time
 from sim_server.server.pacing import Pacer
 p, n, t_end = Pacer(100.0, 1.0), 0, time.monotonic() + float(sys.argv[1])
-with open(sys.argv[2], "w") as f:
+with open(sys.argv[2], "w", buffering=1) as f:     # line by line: read while it runs
     while time.monotonic() < t_end:
         p.wait_for_next()
         n += 1
