@@ -30,6 +30,7 @@ class CommandQueue:
     def schedule_at_time(self, t_s: float, command) -> int:
         """Queue a command for the first frame at or after sim time t_s."""
         return self.schedule_command(self.frame_at_or_after(t_s), command)
+
     def horizon_frame(self) -> int:
         """The last frame the scenario can reach (its stop time or safety net): a command
         scheduled beyond it would wait for ever."""

@@ -102,6 +102,8 @@ class Server:
         self._snapshots: dict = {}
         self._snap_seq = 0
         self._stepping = None           # a `step` in progress: [control, query, n_done]
+        self._waiting = collections.Counter()   # commands waiting for a later frame, by origin
+        self._waiting_key = None
         self._status_bytes = None       # the packed status, made once per change, on demand
         self.recording_error = ""
         self.outbox = None
@@ -512,8 +514,15 @@ class Server:
         sim = self.sim
         accepted = 0
         n = len(self._cmds)
-        waiting = sim.pending_by_origin() if n else None
-        total = sum(waiting.values()) if n else 0
+        if not n:
+            return 0
+        # who waits: counted afresh only when the schedule changed other than by this drain
+        # (a command applied, a reset or restore), else carried over: a flood of far-future
+        # commands costs no scan of the schedule per frame
+        if self._waiting_key != self._schedule_key():
+            self._waiting = sim.pending_by_origin()
+        waiting = self._waiting
+        total = sum(waiting.values())
         for _ in range(n):
             cmd, query = self._cmds.popleft()
             if sim.ended:
@@ -575,7 +584,13 @@ class Server:
                                 "accepted": True, "frame": frame, "epoch": sim.epoch})
             if sim.ended:             # an abort
                 self.run_state = "ended"
+        self._waiting_key = self._schedule_key()
         return accepted
+
+    def _schedule_key(self) -> tuple:
+        sim = self.sim
+        return (sim.epoch, len(sim.applied), len(sim.pending),
+                len(getattr(sim, "event_pending", ())))
 
     def _refuse_beyond(self, cmd, query, what: str, end_s: float) -> None:
         self._count("commands_rejected")
