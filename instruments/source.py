@@ -1,5 +1,12 @@
 """Where the panel's data comes from: a recorded session file, or a live server over Zenoh.
 
+Everything heard on the bus is untrusted (docs/panel.md, What the panel trusts): a frame is
+drawn only if it is a msgpack map that matches the schema (sim_server.schema's field types),
+is of the server being watched, and comes from that server's Zenoh session as far as Zenoh can
+tell (the sample's source info against the zid that answered `status`); everything else is
+dropped and counted (`dropped`), never drawn and never raised. No path heard on the network
+is opened: the scenario comes from --scenario or the status's scenario name and options.
+
 Live: state frames arrive at up to the server's frame rate (100 Hz) and go into a zenoh
 `RingChannel` that the panel drains once per render tick (a slow panel then drops old frames
 instead of stalling Zenoh's receive thread, docs/design.md 9.1); events, where every message counts,
@@ -80,7 +87,17 @@ class SessionSource:
         self.vehicle = header_vehicle(self.session.header)
         self.scenario = _vehicle(self.vehicle).call("panel_scenario_from_header",
                                                     self.session.header, path)
-        self.records = [r for r in self.session.records if r.get("type") in ("state", "event")]
+        self.dropped: collections.Counter = collections.Counter()
+        self.records = []
+        for r in self.session.records:
+            kind = r.get("type")
+            if kind not in ("state", "event"):
+                continue
+            why = check_state(r, bus=False) if kind == "state" else check_event(r)
+            if why is None:
+                self.records.append(r)
+            else:
+                self.dropped[why] += 1
         self.torn_bytes = self.session.torn_bytes
 
     @property
@@ -92,16 +109,87 @@ class SessionSource:
         return [r for r in self.records if r["type"] == "event"]
 
 
+_DECODE_LIMITS = dict(max_str_len=4096, max_bin_len=0, max_array_len=64, max_map_len=256,
+                      max_ext_len=0)
+
+
 def _decode(sample) -> dict | None:
     try:
-        m = msgpack.unpackb(sample.payload.to_bytes(), raw=False, strict_map_key=False)
+        buf = sample.payload.to_bytes()
+        if len(buf) > schema.MAX_PAYLOAD_BYTES:
+            return None
+        m = msgpack.unpackb(buf, raw=False, strict_map_key=True, **_DECODE_LIMITS)
     except Exception:
         return None
     return m if isinstance(m, dict) else None
 
 
-def find_server(z, sim_id: str | None, timeout: float = 3.0) -> dict:
-    """The status of the server to watch: the named one, or the only one found."""
+def _field_check(unit: str, meaning: str):
+    """A type test for one schema field from its unit text (sim_server.schema)."""
+    nil_ok = "nil" in unit or "nil" in meaning
+
+    def number(x):
+        return isinstance(x, (int, float)) and not isinstance(x, bool)
+    if unit == "int":
+        test = lambda x: isinstance(x, int) and not isinstance(x, bool)  # noqa: E731
+    elif unit == "str":
+        test = lambda x: isinstance(x, str)  # noqa: E731
+    elif unit.startswith("map"):
+        test = lambda x: isinstance(x, dict)  # noqa: E731
+    elif unit.endswith("]"):
+        n = int(unit[unit.index("[") + 1:-1])
+        test = lambda x: isinstance(x, list) and len(x) == n and all(map(number, x))  # noqa: E731
+    elif "'max'" in unit:
+        test = lambda x: number(x) or x == "max"  # noqa: E731
+    else:
+        test = number
+    return (lambda x: x is None or test(x)) if nil_ok else test
+
+
+_STATE_CHECKS = {k: _field_check(u, m) for k, (u, m) in
+                 {**schema.STATE_FIELDS, **schema.BOOST_STATE_FIELDS}.items()}
+# what every drawable frame must carry, whichever the vehicle
+_STATE_REQUIRED = ("v", "sim_id", "epoch", "frame", "t_s", "run_state", "alt_ft", "lat_deg",
+                   "lon_deg", "v_rel_ft_s", "gamma_deg")
+_EVENT_CHECKS = {k: _field_check(u, m) for k, (u, m) in schema.EVENT_FIELDS.items()
+                 if k != "kind"}
+
+
+def check_state(m, sim_id: str | None = None, bus: bool = True) -> str | None:
+    """Why a state frame cannot be drawn, or None: the schema's types, the watched server.
+    `bus`: a frame heard on Zenoh (it carries `v` and `sim_id`; a session record does not)."""
+    if not isinstance(m, dict):
+        return "not a map"
+    for k in _STATE_REQUIRED[0 if bus else 2:]:
+        if k not in m:
+            return f"no {k}"
+    if bus and m["v"] != schema.SCHEMA_VERSION:
+        return "schema version"
+    if bus and sim_id is not None and m["sim_id"] != sim_id:
+        return "another sim id"
+    if m["run_state"] not in ("running", "paused", "ended"):
+        return "run_state"
+    for k, v in m.items():
+        test = _STATE_CHECKS.get(k)
+        if test is not None and not test(v):
+            return f"{k} type"
+    return None
+
+
+def check_event(m) -> str | None:
+    if not isinstance(m, dict) or not isinstance(m.get("kind"), str):
+        return "event kind"
+    if m.get("v", schema.SCHEMA_VERSION) != schema.SCHEMA_VERSION:
+        return "schema version"
+    for k, test in _EVENT_CHECKS.items():
+        if k in m and not test(m[k]):
+            return f"event {k} type"
+    return None
+
+
+def find_server(z, sim_id: str | None, timeout: float = 3.0, with_zid: bool = False):
+    """The status of the server to watch: the named one, or the only one found. `with_zid`:
+    (status, the Zenoh id of the session that answered)."""
     key = schema.key(sim_id or "*", "status")
     found = {}
     deadline = time.monotonic() + timeout
@@ -109,8 +197,9 @@ def find_server(z, sim_id: str | None, timeout: float = 3.0) -> dict:
         for r in z.get(key, timeout=min(2.0, timeout)):
             if r.ok is not None:
                 st = _decode(r.ok)
-                if st and st.get("sim_id"):
-                    found[st["sim_id"]] = st
+                if st and isinstance(st.get("sim_id"), str) and st["sim_id"]:
+                    rid = r.replier_id
+                    found[st["sim_id"]] = (st, str(rid.zid) if rid is not None else None)
         if not found:
             time.sleep(0.2)
     if not found:
@@ -120,7 +209,8 @@ def find_server(z, sim_id: str | None, timeout: float = 3.0) -> dict:
     if len(found) > 1:
         raise UserError("several servers answer: " + ", ".join(sorted(found)) +
                         "; choose one with --id", 2)
-    return next(iter(found.values()))
+    st, zid = next(iter(found.values()))
+    return (st, zid) if with_zid else st
 
 
 def _vehicle(vehicle_id):
@@ -152,15 +242,14 @@ def glider_scenario_for_status(status: dict, scenario_arg: str | None = None):
             return load_scenario(scenario_arg)
         except ScenarioError as e:
             raise UserError(str(e)) from None
-    path = status.get("session_file") or ""
-    if path and os.path.exists(path):
-        try:
-            from sim_server.session.reader import read_session
-            return scenario_from_session_header(read_session(path).header, path)
-        except Exception:
-            pass
+    # never the status's session_file: a path heard on the network is not opened (a FIFO
+    # hangs, /dev/zero fills the memory); a shipped scenario name is looked up, not opened
+    name = status.get("scenario", "")
+    if not isinstance(name, str) or "/" in name or "\\" in name or name.endswith(".toml"):
+        raise UserError(f"server scenario {str(name)[:60]!r} is not a shipped scenario name; "
+                        "give --scenario")
     try:
-        sc = load_scenario(status.get("scenario", ""))
+        sc = load_scenario(name)
     except ScenarioError as e:
         raise UserError(f"server scenario {status.get('scenario')!r}: {e}; give --scenario") from None
     mo = status.get("model_options")
@@ -182,14 +271,10 @@ def boost_scenario_for_status(status: dict, scenario_arg: str | None = None):
     scenario of the status's name."""
     from sim_server.boost import scenario as boost_scenario
 
-    path = status.get("session_file") or ""
-    if not scenario_arg and path and os.path.exists(path):
-        try:
-            from sim_server.session.reader import read_session
-            return boost_scenario_from_session_header(read_session(path).header, path)
-        except Exception:
-            pass
     name = scenario_arg or status.get("scenario", "")
+    if not scenario_arg and (not isinstance(name, str) or "/" in name or name.endswith(".toml")):
+        raise UserError(f"server scenario {str(name)[:60]!r} is not a shipped scenario name; "
+                        "give --scenario")
     from sim_server.scenario.loader import ScenarioError
     try:
         return boost_scenario.load(name)
@@ -214,8 +299,9 @@ class ZenohSource:
                 raise UserError(f"--connect: {e}", 2) from None
             raise UserError(f"--connect: {e}".replace("no server answered",
                                                       "no udoftt server answered"), 3) from None
-        self.status = find_server(self.z, sim_id)
+        self.status, self.server_zid = find_server(self.z, sim_id, with_zid=True)
         self.sim_id = self.status["sim_id"]
+        self.dropped: collections.Counter = collections.Counter()   # reason -> frames
         self.vehicle = self.status.get("vehicle") or schema.VEHICLE_GLIDER
         self.scenario = scenario_for_status(self.status, scenario_arg)
         self._events: collections.deque = collections.deque(maxlen=10_000)
@@ -229,8 +315,37 @@ class ZenohSource:
         self.token = self.z.liveliness().declare_token(
             schema.key(self.sim_id, f"alive/client/{me}"))
 
+    def _trusted(self, sample) -> str | None:
+        """Why a sample is not from the watched server's session, or None. On an unsecured
+        bus this is as far as Zenoh lets a subscriber tell: the source info is what the
+        publisher says, so a client that copies the server's zid is not caught here (that is
+        the access control's job, docs/panel.md)."""
+        si = sample.source_info
+        if si is None:
+            return "no source info"
+        if self.server_zid is not None and str(si.source_id.zid) != self.server_zid:
+            return "another zenoh session"
+        return None
+
+    def _accept(self, sample, check):
+        why = self._trusted(sample)
+        m = None
+        if why is None:
+            m = _decode(sample)
+            why = "not msgpack" if m is None else check(m)
+        if why is not None:
+            with self._lock:
+                self.dropped[why] += 1
+            return None
+        return m
+
     def _on_event(self, sample) -> None:
-        m = _decode(sample)
+        try:
+            m = self._accept(sample, check_event)
+        except Exception:           # noqa: BLE001 - nothing heard may stop the panel
+            m = None
+            with self._lock:
+                self.dropped["unreadable"] += 1
         if m is not None:
             self._events.append(m)
 
@@ -241,7 +356,7 @@ class ZenohSource:
             s = self.state_sub.try_recv()
             if s is None:
                 break
-            m = _decode(s)
+            m = self._accept(s, lambda m: check_state(m, self.sim_id))
             if m is not None:
                 states.append(m)
         events = []

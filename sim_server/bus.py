@@ -169,3 +169,18 @@ def client_session(connect: str | None = None, security=None, wait_s: float = 30
                 if now - refused_since >= REFUSAL_CONFIRM_S:
                     raise BusError(why or str(e)) from None
         time.sleep(0.2)
+
+
+class Sourced:
+    """A publisher whose samples carry its source info (its Zenoh session's id and a sequence
+    number), so that a panel can tell the watched server's frames from another session's
+    (instruments/source.py). What a publisher claims is not proof: docs/panel.md."""
+
+    def __init__(self, pub):
+        import zenoh
+
+        self._pub, self._id, self._sn, self._info = pub, pub.id, 0, zenoh.SourceInfo
+
+    def put(self, data: bytes) -> None:
+        self._sn += 1
+        self._pub.put(data, source_info=self._info(self._id, self._sn))

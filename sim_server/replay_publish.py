@@ -16,7 +16,7 @@ import time
 import msgpack
 
 from sim_server import schema
-from sim_server.bus import BusError, open_session, public_endpoints
+from sim_server.bus import BusError, Sourced, open_session, public_endpoints
 from sim_server.server.validate import Rejected, parse_control
 from sim_server.version import __version__
 
@@ -40,8 +40,8 @@ def publish(session, args) -> int:
     except BusError as e:
         raise UserError(f"zenoh: {e}", e.code) from None
     k = lambda s: schema.key(sim_id, s)  # noqa: E731
-    pub_state = z.declare_publisher(k("state"))
-    pub_events = z.declare_publisher(k("events"))
+    pub_state = Sourced(z.declare_publisher(k("state")))      # the panel checks the source
+    pub_events = Sourced(z.declare_publisher(k("events")))
     controls: collections.deque = collections.deque()
     st = {"i": 0, "paused": False, "speed": speed, "stop": False}
 

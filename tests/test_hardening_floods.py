@@ -101,9 +101,8 @@ class Flood:
         self.speed = speed
         self.clock = StateClock(srv.z, srv.key("state"))
 
-    def run(self, flood, name, tmp_path=None):
+    def run(self, flood, name):
         import tempfile
-        srv = self.srv
         bare_log = tempfile.mktemp(suffix=".bare")
         bare = subprocess.Popen([sys.executable, "-c", BARE_PACER, "60", bare_log])
         try:

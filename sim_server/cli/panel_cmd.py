@@ -63,6 +63,13 @@ def _positive(name: str, x):
     return x
 
 
+def _dropped_line(dropped) -> str:
+    """What the panel refused to draw (instruments/source.py: not the schema, not the
+    watched server's session), by reason."""
+    why = ", ".join(f"{k}: {v}" for k, v in dropped.most_common())
+    return f"panel: dropped {sum(dropped.values())} frames" + (f" ({why})" if why else "")
+
+
 def panel(args) -> int:
     import os
 
@@ -116,6 +123,8 @@ def panel(args) -> int:
             say(f"panel: {args.session}: {c['states']} states, {c['displays']} displays, "
                 f"{c['predictions']} predictions, {c['events']} events"
                 + (f" -> {args.save}" if args.save else ""))
+            if src.dropped:
+                say(_dropped_line(src.dropped))
             if args.web:
                 import rerun as rr
                 rr.get_global_data_recording().flush()
@@ -146,6 +155,7 @@ def panel(args) -> int:
         c = p.counts
         say(f"panel: {c['states']} states ({c['series']} to the series), {c['displays']} "
             f"displays, {c['predictions']} predictions, {c['events']} events")
+        say(_dropped_line(src.dropped))
     finally:
         import rerun as rr
         rr.disconnect()

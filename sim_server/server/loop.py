@@ -27,7 +27,7 @@ from dataclasses import asdict
 import msgpack
 
 from sim_server import schema, vehicles
-from sim_server.bus import SERVER_TX_QUEUE, open_session, public_endpoints
+from sim_server.bus import SERVER_TX_QUEUE, Sourced, open_session, public_endpoints
 from sim_server.commands import PendingCommand
 from sim_server.core import Core
 from sim_server.server.outbox import Outbox
@@ -159,10 +159,10 @@ class Server:
         # state from the loop itself: DROP, so a subscriber that does not read misses frames
         # instead of holding the loop (BLOCK waited up to Zenoh's 5 s close timeout); not
         # express, so frames share batches and the queue holds seconds of them, not two
-        self.pub_state = self.z.declare_publisher(k("state"), congestion_control=drop)
+        self.pub_state = Sourced(self.z.declare_publisher(k("state"), congestion_control=drop))
         self.pub_stats = self.z.declare_publisher(k("stats"), congestion_control=drop)
         # every message counts: BLOCK, but sent from the outbox thread
-        self.pub_events = self.z.declare_publisher(k("events"), congestion_control=block)
+        self.pub_events = Sourced(self.z.declare_publisher(k("events"), congestion_control=block))
         self.pub_ack = self.z.declare_publisher(k("ack"), congestion_control=block)
         self.outbox = Outbox(schema.OUTBOX, lambda: self._count("publish_dropped"))
         # cmd/<name> and control/<name>: the name is the sender's authenticated identity
