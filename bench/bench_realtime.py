@@ -6,7 +6,8 @@ Runs, in the same run and at the same time: (1) `udoftt serve case3` at 1x, 100 
 published every frame, recording on, with a client that puts a command every 0.5 s and times
 until the first state frame showing it; (2) a bare 100 Hz loop (the same Pacer, no work) as
 the machine's own noise floor (docs/design.md 10: virtual machines stall whole processes). Then the
-highest sustained speed factor: the server at `--speed max` for 10 s.
+highest sustained speed factor: the server at `--speed max` for 10 s, under each kernel
+(`--speed-max-only` skips the 1x part; `--kernel` picks the kernel of the 1x part).
 """
 from __future__ import annotations
 
@@ -63,13 +64,22 @@ def serve(args, tmp, extra):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=300.0)
+    ap.add_argument("--kernel", choices=("python", "numba"), default="numba")
+    ap.add_argument("--speed-max-only", action="store_true")
     a = ap.parse_args()
+    tmp = tempfile.mkdtemp(prefix="udoftt-bench-")
+    if not a.speed_max_only:
+        realtime(a, tmp)
+    for k in ("numba", "python"):
+        speed_max(a, tmp, k)
+
+
+def realtime(a, tmp):
     from sim_server.bus import client_session
 
-    tmp = tempfile.mkdtemp(prefix="udoftt-bench-")
     bare_out = os.path.join(tmp, "bare.json")
     bare = subprocess.Popen([sys.executable, "-c", BARE, str(a.seconds), bare_out])
-    proc, ep, dump = serve(a, tmp, ["--speed", "1"])
+    proc, ep, dump = serve(a, tmp, ["--speed", "1", "--kernel", a.kernel])
     time.sleep(1.0)
     z = client_session(ep)
     pending = {}
@@ -105,7 +115,8 @@ def main():
     b = json.load(open(bare_out))
     ms = lambda x: 1e3 * x   # noqa: E731
     L, C, B = srv["lateness_s"], srv["cpu_s"], b["lateness_s"]
-    print(f"duration {a.seconds:.0f} s at 1x, 100 Hz, state every frame, recording on")
+    print(f"duration {a.seconds:.0f} s at 1x, 100 Hz, state every frame, recording on, "
+          f"kernel {a.kernel}")
     print(f"server: {srv['frames']:,} frames, overruns {srv['overruns_total']}, slips {srv['slips']}, "
           f"frame-start lateness p50 {ms(pct(L, .5)):.3f} ms, p99 {ms(pct(L, .99)):.3f} ms, "
           f"max {ms(max(L)):.1f} ms, >1 ms late {100 * sum(x > 1e-3 for x in L) / len(L):.2f} %")
@@ -116,8 +127,12 @@ def main():
     print(f"command latency ({len(lat_ms)} commands): p50 {pct(lat_ms, .5):.2f} ms "
           f"({pct(lat_ms, .5) / 10:.2f} frames), p99 {pct(lat_ms, .99):.2f} ms ({pct(lat_ms, .99) / 10:.2f} frames)")
 
-    # highest sustained speed factor
-    proc, ep, dump = serve(a, tmp, ["--speed", "max", "--no-record"])
+
+def speed_max(a, tmp, kernel_name):
+    """The highest sustained speed factor: 10 s of `serve --speed max` (after start-up)."""
+    from sim_server.bus import client_session
+
+    proc, ep, dump = serve(a, tmp, ["--speed", "max", "--no-record", "--kernel", kernel_name])
     time.sleep(2.0)
     z = client_session(ep)
     st = lambda: msgpack.unpackb(next(iter(z.get("udoftt/bench/status", timeout=5))).ok.payload.to_bytes())  # noqa: E731
@@ -128,7 +143,8 @@ def main():
     proc.send_signal(signal.SIGTERM)
     proc.wait(30)
     fps = (s1["frame"] - s0["frame"]) / (t1 - t0)
-    print(f"speed max: {fps:,.0f} frames/s = {fps / 100:.0f}x real time at 100 Hz (dt 0.01 s)")
+    print(f"speed max ({kernel_name} kernel): {fps:,.0f} frames/s = {fps / 100:.0f}x real time "
+          f"at 100 Hz (dt 0.01 s)")
 
 
 if __name__ == "__main__":

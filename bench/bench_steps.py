@@ -1,10 +1,16 @@
-"""Fast-time steps per second: Case III at dt = 0.01 s against JSBSim's `ball` script.
+"""Fast-time steps per second against JSBSim's `ball` script, in the same run, and the kernel's
+start-up costs.
 
-    python bench/bench_steps.py [--repeats 3] [--seconds 400]
+    python bench/bench_steps.py [--repeats 5] [--seconds 400] [--no-jsbsim] [--no-startup]
 
-Both are measured in the same run, alternating, so machine noise hits both alike; medians of
-the repeats are reported with the ratio. A "step" is one RK4 step of the 6-DOF (four
-derivative evaluations) for us and one `FGFDMExec.run()` for JSBSim (its default integrators).
+Each repeat measures, alternating so machine noise hits all alike: Case III at dt 0.01 s
+(one step per frame) under the compiled kernel frame by frame (`step_frame`, what the server
+and replay do), under the compiled kernel in fast-time batches (`step_frames`, what `udoftt run`
+does between samples), under the Python reference kernel (a shorter run), boost01 (its own
+core), and JSBSim's `ball`. Medians of the repeats and the ratios to JSBSim are printed. A
+"step" is one RK4 step of the 6-DOF (four derivative evaluations) for us and one
+`FGFDMExec.run()` for JSBSim (its default integrators). Then the first start with an empty
+compile cache and a cached start, each in a fresh process (`udoftt run case3` to 1 s).
 Needs the optional bench dependency: pip install -e '.[bench]'.
 """
 from __future__ import annotations
@@ -12,30 +18,52 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from dataclasses import replace
 
 os.environ.setdefault("JSBSIM_DEBUG", "0")
 
 
-def bench_udoftt(sim_seconds: float) -> tuple[float, int]:
+def _case3(sim_seconds: float):
     from sim_server.scenario.loader import load_scenario
     from sim_server.scenario.model import StopConditions
-    from sim_server.simulation import Simulation
 
     sc = load_scenario("case3")                       # dt 0.01 s, one step per frame
-    sc = replace(sc, stop=StopConditions(altitude_below_ft=100_000.0, time_s=sim_seconds))
-    sim = Simulation(sc)
+    return replace(sc, stop=StopConditions(altitude_below_ft=100_000.0, time_s=sim_seconds))
+
+
+def bench_case3(sim_seconds: float, kernel_name: str, batch: bool) -> float:
+    from sim_server.simulation import Simulation
+
+    sim = Simulation(_case3(sim_seconds), kernel_name)
+    assert sim.kernel == kernel_name
     t0 = time.perf_counter()
-    while sim.step_frame():
-        pass
-    el = time.perf_counter() - t0
-    return sim.step_index / el, sim.step_index
+    if batch:
+        while not sim.ended:
+            sim.step_frames(1 << 30)
+    else:
+        while sim.step_frame():
+            pass
+    return sim.step_index / (time.perf_counter() - t0)
 
 
-def bench_jsbsim() -> tuple[float, int]:
-    import tempfile
+def bench_boost(sim_seconds: float) -> float:
+    from sim_server.boost.scenario import load
+    from sim_server.boost.simulation import BoostSimulation
 
+    scn = load("boost01")
+    sim = BoostSimulation(scn, frame_rate_hz=1.0 / scn.dt)    # one step per frame, as case3
+    t0 = time.perf_counter()
+    n = 0
+    while sim.t_s < sim_seconds and sim.step_frame():
+        n += 1
+    return n * sim.steps_per_frame / (time.perf_counter() - t0)
+
+
+def bench_jsbsim() -> float:
     import jsbsim
 
     os.chdir(tempfile.mkdtemp(prefix="jsbsim-bench-"))   # the ball script writes BallOut.csv here
@@ -46,32 +74,57 @@ def bench_jsbsim() -> tuple[float, int]:
     n, t0 = 0, time.perf_counter()
     while fdm.run():
         n += 1
-    return n / (time.perf_counter() - t0), n
+    return n / (time.perf_counter() - t0)
+
+
+def startup_s(cache_home: str) -> float:
+    """Wall time of `udoftt run case3` to 1 s in a fresh process with XDG_CACHE_HOME set."""
+    env = dict(os.environ, XDG_CACHE_HOME=cache_home)
+    env.pop("NUMBA_CACHE_DIR", None)
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "sim_server", "run", "case3", "--kernel", "numba",
+                    "--set", 'stop.time="1 s"'], check=True, env=env, capture_output=True)
+    return time.perf_counter() - t0
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--seconds", type=float, default=400.0, help="sim seconds of Case III per run")
     ap.add_argument("--no-jsbsim", action="store_true")
+    ap.add_argument("--no-startup", action="store_true")
     a = ap.parse_args()
-    ours, theirs = [], []
+    from sim_server import kernel
+
+    kernel.select("numba")
+    bench_case3(1.0, "numba", False)                  # compile / load the cache first
+    rows: dict[str, list[float]] = {"case3 numba per frame": [], "case3 numba batched": [],
+                                    "case3 python reference": [], "boost01 (python core)": []}
+    if not a.no_jsbsim:
+        rows["jsbsim ball"] = []
     for i in range(a.repeats):
-        r, n = bench_udoftt(a.seconds)
-        ours.append(r)
-        line = f"run {i + 1}: udoftt case3 {n:,} steps {r:,.0f} steps/s"
+        rows["case3 numba per frame"].append(bench_case3(a.seconds, "numba", False))
+        rows["case3 numba batched"].append(bench_case3(a.seconds, "numba", True))
+        rows["case3 python reference"].append(bench_case3(min(a.seconds, 40.0), "python", False))
+        rows["boost01 (python core)"].append(bench_boost(60.0))
         if not a.no_jsbsim:
-            rj, nj = bench_jsbsim()
-            theirs.append(rj)
-            line += f" | jsbsim ball {nj:,} steps {rj:,.0f} steps/s"
-        print(line, flush=True)
-    mo = statistics.median(ours)
-    print(f"udoftt case3 dt=0.01: median {mo:,.0f} steps/s (min {min(ours):,.0f}, max {max(ours):,.0f})")
-    if theirs:
-        mj = statistics.median(theirs)
-        print(f"jsbsim ball dt=0.01:  median {mj:,.0f} steps/s (min {min(theirs):,.0f}, max {max(theirs):,.0f})")
-        print(f"ratio udoftt/jsbsim: {mo / mj:.3f} (medians; per run: "
-              + ", ".join(f"{o / t:.3f}" for o, t in zip(ours, theirs)) + ")")
+            rows["jsbsim ball"].append(bench_jsbsim())
+        print(f"run {i + 1}: " + " | ".join(f"{k} {v[-1]:,.0f}" for k, v in rows.items()),
+              flush=True)
+    med = {k: statistics.median(v) for k, v in rows.items()}
+    print("\nsteps/s, medians of", a.repeats, "(the machine is shared: compare ratios, not rates)")
+    for k, v in rows.items():
+        line = f"  {k:26s} {med[k]:>12,.0f}  (min {min(v):,.0f}, max {max(v):,.0f})"
+        if "jsbsim ball" in med and k != "jsbsim ball":
+            per_run = ", ".join(f"{x / y:.2f}" for x, y in zip(v, rows["jsbsim ball"]))
+            line += f"  ratio to jsbsim {med[k] / med['jsbsim ball']:.2f} (per run {per_run})"
+        print(line)
+    if not a.no_startup:
+        cold_home = tempfile.mkdtemp(prefix="udoftt-cold-cache-")
+        cold = startup_s(cold_home)
+        warm = statistics.median(startup_s(cold_home) for _ in range(3))
+        print(f"\nstart-up (udoftt run case3 to 1 s, fresh process): empty cache {cold:.1f} s "
+              f"(compiles), cached {warm:.2f} s")
 
 
 if __name__ == "__main__":

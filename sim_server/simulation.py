@@ -115,12 +115,14 @@ class Simulation(CommandQueue):
             self._kprm = np.array(prm, dtype=np.float64)
             self._kfp = np.array(fp, dtype=np.float64)
             self._to_list = np.ndarray.tolist
+            self._y_view = self._st[gf.Y:gf.Y + gf.N_Y]
         else:
             self._kfn = gf.glider_frame
             self._st = [0.0] * gf.N_ST
             self._kprm = prm
             self._kfp = tuple(fp)
             self._to_list = list
+            self._y_view = _ListView(self._st, gf.Y, gf.N_Y)
         self._gf = gf
         self.kernel = name
         self._y_synced = None          # the list last copied out of the kernel's state
@@ -382,9 +384,20 @@ class Simulation(CommandQueue):
 
     # ----- the frame kernel (production glider) ---------------------------------------------
     def _kernel_frame(self) -> None:
-        """One frame in the kernel; its flags become events exactly as in `_detect`."""
+        """One frame in the kernel; its flags become events exactly as in `_detect`. The
+        common case (no flag) is kept to one kernel call and a copy of y: it runs per frame."""
         ramps = self._kernel_sync_in()
-        self._kernel_frame_rest(self.step_index + self.steps_per_frame, ramps)
+        k_end = self.step_index + self.steps_per_frame
+        flags = self._kfn(self._st, self._kprm, self._kfp, k_end)
+        if flags == 0 and not ramps:
+            self.step_index = k_end
+            self.y = self._y_synced = self._y_view.tolist()
+            return
+        self._kernel_pull(ramps)
+        if flags != 0:
+            self._kernel_flags(flags)
+            if not self.ended and self.step_index < k_end:
+                self._kernel_frame_rest(k_end, ramps)
 
     def _kernel_sync_in(self) -> bool:
         """Copy what Python changed since the last call (state, commands) into the kernel's
@@ -581,6 +594,17 @@ class Simulation(CommandQueue):
         self.end_crossing = plain(d.get("end_crossing"))
         if self._kfn is not None:
             self._kernel_push()
+
+
+class _ListView:
+    """`tolist()` of a slice of the reference kernel's list state (the ndarray view's API)."""
+    __slots__ = ("_v", "_a", "_b")
+
+    def __init__(self, v: list, start: int, n: int):
+        self._v, self._a, self._b = v, start, start + n
+
+    def tolist(self) -> list:
+        return self._v[self._a:self._b]
 
 
 def _interpolate_crossing(above: dict, below: dict, alt_ft: float) -> dict:
