@@ -22,6 +22,7 @@ __all__ = [
     "parse_quantity",
     "from_internal",
     "describe_units",
+    "quantity_dimension_unit",
 ]
 
 _M_PER_FT = 0.3048
@@ -272,3 +273,23 @@ def from_internal(value: float, dimension: str, unit: str) -> float:
     """Convert a value in the internal unit of ``dimension`` to ``unit``."""
     dim = _dimension_key(dimension)
     return value / UNITS[dim][unit]
+
+
+def quantity_dimension_unit(text: str) -> tuple[str, str] | None:
+    """(dimension, unit) of a valid quantity string such as ``"-1 deg"`` (``("angle",
+    "deg")``), or None when `text` is not one (a Monte Carlo dispersion takes its units from
+    the scenario value it disperses)."""
+    if not isinstance(text, str):
+        return None
+    m = _QUANTITY_RE.match(text)
+    if m is None:
+        return None
+    unit = re.sub(r"\s+", "", m.group("unit"))
+    dim = _UNIT_TO_DIMENSION.get(unit)
+    if dim is None:
+        return None
+    try:
+        parse_quantity(text, dim)
+    except QuantityError:
+        return None
+    return dim, unit

@@ -14,7 +14,7 @@ from sim_server.version import __version__
 
 # one module per subcommand group, each with add_parser(sub); absent modules are skipped
 SUBCOMMAND_MODULES = ("run_cmd", "verify_cmd", "serve_cmd", "console_cmd", "panel_cmd",
-                      "replay_cmd", "demo_cmd", "certs_cmd")
+                      "replay_cmd", "demo_cmd", "certs_cmd", "montecarlo_cmd")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -78,6 +78,23 @@ def _csv_row(sim: Simulation) -> dict:
     return row
 
 
+def dt_overrides(scenario: str, overrides, dt: float | None) -> list[str]:
+    """The `--set` items `--dt S` stands for: the step, and a frame rate of 1/dt when the
+    scenario's rate is not a whole number of steps."""
+    from sim_server.cli.errors import UserError
+
+    if dt is None:
+        return []
+    if not (math.isfinite(dt) and 1e-4 <= dt <= 10.0):
+        raise UserError(f"--dt: expected 1e-4 .. 10 s, got {dt}")
+    rate = load_scenario(scenario, list(overrides)).integration.frame_rate_hz
+    spf = 1.0 / (rate * dt)
+    items = [f'integration.dt="{dt!r} s"']
+    if not (abs(spf - round(spf)) < 1e-9 and round(spf) >= 1):
+        items.append(f'integration.frame_rate="{1.0 / dt!r} Hz"')
+    return items
+
+
 def run(args) -> int:
     from sim_server import vehicles
 
@@ -89,15 +106,7 @@ def run_glider(args) -> int:
     from sim_server.cli.errors import UserError
     from sim_server.cli.run_outputs import fly_to_outputs
 
-    overrides = list(args.set)
-    if args.dt is not None:
-        if not (math.isfinite(args.dt) and 1e-4 <= args.dt <= 10.0):
-            raise UserError(f"--dt: expected 1e-4 .. 10 s, got {args.dt}")
-        rate = load_scenario(args.scenario, overrides).integration.frame_rate_hz
-        spf = 1.0 / (rate * args.dt)
-        overrides.append(f'integration.dt="{args.dt!r} s"')
-        if not (abs(spf - round(spf)) < 1e-9 and round(spf) >= 1):
-            overrides.append(f'integration.frame_rate="{1.0 / args.dt!r} Hz"')
+    overrides = list(args.set) + dt_overrides(args.scenario, args.set, args.dt)
     script = None
     if args.script:
         from sim_server.script import ScriptError, read_script

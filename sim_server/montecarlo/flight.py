@@ -1,0 +1,62 @@
+"""One Monte Carlo run: load the scenario with the run's `--set` items, fly it in fast time
+through the public core (load_scenario + Simulation + fast_time.fly, so whichever stepping
+kernel the core has is the one flown), and reduce it to its outcome.
+
+This is the function a worker runs (a process-pool worker or a dask worker): arguments and
+result are plain data, and nothing here depends on which worker or in which order.
+"""
+from __future__ import annotations
+
+# outcome fields measured on the sample grid (every `sample_every_s` of sim time, the start and
+# the end: the same samples `udoftt run --out x.csv --every S` writes)
+PEAKS = (("max_heat_btu_ft2_s", "heat_btu_ft2_s"), ("max_qbar_psf", "qbar_psf"),
+         ("max_load_g", "load_factor_g"))
+
+
+def fly_run(scenario: str, items: list[str], index: int, sample_every_s: float = 1.0,
+            trace_every_s: float = 10.0) -> dict:
+    """Run `index`'s outcome; a run that raises is returned with its reason, not raised."""
+    try:
+        return {"index": index, **_fly(scenario, items, sample_every_s, trace_every_s)}
+    except Exception as e:                       # noqa: BLE001 - recorded, the campaign goes on
+        reason = getattr(e, "message", None) or str(e)
+        return {"index": index, "error": f"{type(e).__name__}: {' '.join(reason.split())}"}
+
+
+def _fly(scenario, items, sample_every_s, trace_every_s) -> dict:
+    from sim_server import fast_time
+    from sim_server.scenario.loader import load_scenario
+    from sim_server.simulation import Simulation
+
+    sc = load_scenario(scenario, items)
+    sim = Simulation(sc)
+    peaks = {name: float("-inf") for name, _ in PEAKS}
+    trace_v, trace_h = [], []
+    next_trace = [0.0]
+
+    def sample(s):
+        o = s.outputs()
+        for name, key in PEAKS:
+            if o[key] > peaks[name]:
+                peaks[name] = o[key]
+        if o["t_s"] >= next_trace[0] - 1e-9 or s.ended:
+            trace_v.append(o["v_rel_ft_s"])
+            trace_h.append(o["alt_ft"])
+            next_trace[0] += trace_every_s
+
+    fast_time.fly(sim, sample=sample, every_s=sample_every_s)
+    end = sim.end_crossing if sim.end_crossing is not None else sim.outputs()
+    first_min = sim.event("first_altitude_minimum")
+    return {
+        "end_reason": sim.end_reason,
+        "end_lat_deg": end["lat_deg"], "end_lon_deg": end["lon_deg"],
+        "end_heading_deg": end["heading_deg"], "end_alt_ft": end["alt_ft"],
+        "end_v_rel_ft_s": end["v_rel_ft_s"],
+        "flight_time_s": end["t_s"],
+        "total_heat_btu_ft2": end["heat_load_btu_ft2"],
+        **peaks,
+        "first_min_alt_ft": first_min.data["alt_ft"] if first_min else None,
+        "first_min_t_s": first_min.t_s if first_min else None,
+        "steps": sim.step_index,
+        "trace": [trace_v, trace_h],
+    }

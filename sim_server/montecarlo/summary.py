@@ -1,0 +1,160 @@
+"""The outcome table (runs.csv) and the campaign summary: means, sigmas, percentiles, the
+footprint dispersion ellipses and the fraction of runs over each h-V limit.
+
+Downrange and crossrange are measured from the nominal run's end point in its direction of
+travel there (azimuthal-equidistant about that point, instruments.geo.local_xy), in nmi;
+crossrange is positive to the right.
+"""
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+
+from sim_server.montecarlo.campaign import NOMINAL, finite
+from sim_server.outputs import NMI_FT
+
+OUTCOME_COLUMNS = ("end_reason", "end_lat_deg", "end_lon_deg", "downrange_nmi",
+                   "crossrange_nmi", "flight_time_s", "max_heat_btu_ft2_s",
+                   "total_heat_btu_ft2", "max_qbar_psf", "max_load_g", "first_min_alt_ft",
+                   "first_min_t_s", "end_v_rel_ft_s", "limits_crossed", "steps")
+STAT_COLUMNS = ("downrange_nmi", "crossrange_nmi", "end_lat_deg", "end_lon_deg",
+                "flight_time_s", "max_heat_btu_ft2_s", "total_heat_btu_ft2", "max_qbar_psf",
+                "max_load_g", "first_min_alt_ft")
+PERCENTILES = (1, 5, 50, 95, 99)
+# a 2-D normal puts 1 - exp(-k^2/2) of its mass inside the k-sigma ellipse
+ELLIPSE_SIGMAS = (1, 2, 3)
+
+
+def limits():
+    """The h-V diagram's limits (the panel's and the server's events' one home)."""
+    from instruments.models import HEATING_LIMIT_BTU_FT2_S, LOAD_FACTOR_LIMIT_G, QBAR_LIMIT_PSF
+
+    return {"heating": ("max_heat_btu_ft2_s", HEATING_LIMIT_BTU_FT2_S),
+            "qbar": ("max_qbar_psf", QBAR_LIMIT_PSF),
+            "load_factor": ("max_load_g", LOAD_FACTOR_LIMIT_G)}
+
+
+def down_cross_nmi(nominal: dict, radius_ft: float, lat_deg, lon_deg):
+    """(downrange, crossrange) nmi of end points from the nominal's end point."""
+    from instruments.geo import local_xy
+
+    lat0, lon0 = math.radians(nominal["end_lat_deg"]), math.radians(nominal["end_lon_deg"])
+    x, y = local_xy(lat0, lon0, np.radians(lat_deg), np.radians(lon_deg))
+    psi = math.radians(nominal["end_heading_deg"])
+    k = radius_ft / NMI_FT
+    return ((x * math.sin(psi) + y * math.cos(psi)) * k,
+            (x * math.cos(psi) - y * math.sin(psi)) * k)
+
+
+def table_rows(done: dict[int, dict], dispersions, radius_ft: float) -> list[dict]:
+    """One row per finished run (index order): run, dispersed values, outcomes, --set."""
+    nominal = done.get(NOMINAL)
+    lim = limits()
+    rows = []
+    for i in sorted(k for k in done if k != NOMINAL):
+        rec = done[i]
+        row = {"run": i}
+        for d, v in zip(dispersions.items, rec.get("values", [])):
+            row[d.column] = v
+        ok = "error" not in rec
+        for c in OUTCOME_COLUMNS:
+            row[c] = rec.get(c) if ok else ""
+        if ok and nominal is not None and "error" not in nominal:
+            dr, cr = down_cross_nmi(nominal, radius_ft, rec["end_lat_deg"], rec["end_lon_deg"])
+            row["downrange_nmi"], row["crossrange_nmi"] = float(dr), float(cr)
+        if ok:
+            row["limits_crossed"] = "+".join(n for n, (c, lv) in lim.items() if rec[c] > lv)
+        else:
+            row["end_reason"] = "error"
+        row["error"] = rec.get("error", "")
+        row["set"] = " ".join(f"--set '{s}'" for s in rec.get("set", []))
+        rows.append(row)
+    return rows
+
+
+def write_table(path: str, rows: list[dict]) -> None:
+    if not rows:
+        return
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: ("" if v is None else v) for k, v in r.items()})
+
+
+def ellipse(dr, cr) -> dict:
+    """The footprint's dispersion ellipse: centre, 1-2-3 sigma semi-axes (nmi), the major
+    axis' angle from downrange toward crossrange (deg), and the fraction of runs inside each."""
+    pts = np.column_stack([dr, cr])
+    centre = pts.mean(axis=0)
+    cov = np.cov(pts, rowvar=False) if len(pts) > 1 else np.zeros((2, 2))
+    w, v = np.linalg.eigh(cov)
+    major = v[:, 1]
+    out = {"centre_downrange_nmi": float(centre[0]), "centre_crossrange_nmi": float(centre[1]),
+           "cov_nmi2": cov.tolist(),
+           "major_axis_deg": float(math.degrees(math.atan2(major[1], major[0]))),
+           "sigma": {}}
+    try:
+        inv = np.linalg.inv(cov)
+        d2 = np.einsum("ij,jk,ik->i", pts - centre, inv, pts - centre)
+    except np.linalg.LinAlgError:
+        d2 = None
+    for k in ELLIPSE_SIGMAS:
+        out["sigma"][str(k)] = {
+            "semi_major_nmi": float(k * math.sqrt(max(w[1], 0.0))),
+            "semi_minor_nmi": float(k * math.sqrt(max(w[0], 0.0))),
+            "normal_fraction": 1.0 - math.exp(-k * k / 2.0),
+            "fraction_inside": None if d2 is None else float(np.mean(d2 <= k * k))}
+    return out
+
+
+def summarize(rows: list[dict], planned: int) -> dict:
+    good = [r for r in rows if r["end_reason"] != "error"]
+    s = {"runs_planned": planned, "runs_finished": len(rows), "runs_failed": len(rows) - len(good),
+         "end_reasons": {}, "statistics": {}, "limits": {}}
+    for r in rows:
+        s["end_reasons"][r["end_reason"]] = s["end_reasons"].get(r["end_reason"], 0) + 1
+    for c in STAT_COLUMNS:
+        x = np.array([r[c] for r in good if finite(r.get(c))], float)
+        if len(x) == 0:
+            continue
+        s["statistics"][c] = {"n": int(len(x)), "mean": float(x.mean()),
+                              "sigma": float(x.std(ddof=1)) if len(x) > 1 else 0.0,
+                              "min": float(x.min()), "max": float(x.max()),
+                              **{f"p{p}": float(np.percentile(x, p)) for p in PERCENTILES}}
+    for name, (col, value) in limits().items():
+        n = sum(1 for r in good if r[col] > value)
+        s["limits"][name] = {"limit": value, "column": col, "runs_over": n,
+                             "fraction": n / len(good) if good else None}
+    fp = [(r["downrange_nmi"], r["crossrange_nmi"]) for r in good
+          if finite(r.get("downrange_nmi"))]
+    if len(fp) >= 3:
+        dr, cr = zip(*fp)
+        s["footprint_ellipse"] = ellipse(np.array(dr), np.array(cr))
+    return s
+
+
+def summary_lines(s: dict) -> list[str]:
+    lines = [f"runs: {s['runs_finished']} of {s['runs_planned']} finished, "
+             f"{s['runs_failed']} failed; ended: "
+             + ", ".join(f"{k} {v}" for k, v in sorted(s["end_reasons"].items()))]
+    lines.append(f"{'':22}{'mean':>12}{'sigma':>12}{'p5':>12}{'p50':>12}{'p95':>12}")
+    for c, st in s["statistics"].items():
+        lines.append(f"{c:22}" + "".join(f"{st[k]:12.5g}" for k in
+                                         ("mean", "sigma", "p5", "p50", "p95")))
+    e = s.get("footprint_ellipse")
+    if e:
+        lines.append(f"footprint ellipse (nmi), major axis {e['major_axis_deg']:+.1f} deg from "
+                     "downrange:")
+        for k, a in e["sigma"].items():
+            inside = "" if a["fraction_inside"] is None else \
+                f", {100 * a['fraction_inside']:.1f} % of runs inside"
+            lines.append(f"  {k} sigma: {a['semi_major_nmi']:.3f} x {a['semi_minor_nmi']:.3f}"
+                         f" (normal {100 * a['normal_fraction']:.1f} %{inside})")
+    for name, lim in s["limits"].items():
+        if lim["fraction"] is not None:
+            lines.append(f"over the {name} limit ({lim['limit']:g}): {lim['runs_over']} runs, "
+                         f"{100 * lim['fraction']:.1f} %")
+    return lines

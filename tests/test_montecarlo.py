@@ -1,0 +1,346 @@
+"""`udoftt montecarlo`: dispersion campaigns through the real CLI in subprocesses, on the local
+process pool and on a real dask scheduler with two worker processes on loopback.
+
+The campaigns are Case I at dt 1 s (about 2,200 steps a run) so that a few dozen runs take
+seconds; their bits are the core's, whatever the step."""
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shlex
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conftest import REPO, udoftt
+
+SMALL = """
+[initial.flight_path_angle]
+distribution = "normal"
+sigma = "0.02 deg"
+
+[initial.heading]
+distribution = "uniform"
+half_width = "0.05 deg"
+
+[initial.speed]
+distribution = "truncated_normal"
+sigma = "10 ft/s"
+low = "23990 ft/s"
+high = "24010 ft/s"
+
+[controller.wn]
+distribution = "normal"
+sigma = "0.01 rad/s"
+
+[[correlation]]
+keys = ["initial.speed", "initial.flight_path_angle"]
+rho = 0.5
+"""
+
+
+def _write(tmp_path, text, name="disp.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return str(p)
+
+
+def _campaign(tmp_path, out, disp, runs, *extra, seed=7, scenario="case1", timeout=900):
+    p = udoftt("montecarlo", scenario, "--runs", str(runs), "--dispersions", disp,
+               "--seed", str(seed), "--dt", "1", "--out", str(tmp_path / out), *extra,
+               timeout=timeout)
+    return p
+
+
+def _records(folder) -> dict[int, dict]:
+    recs = {}
+    for line in open(os.path.join(folder, "runs.jsonl")):
+        r = json.loads(line)
+        assert r["index"] not in recs, f"run {r['index']} flown twice"
+        recs[r["index"]] = r
+    return recs
+
+
+def _rows(folder) -> list[dict]:
+    return list(csv.DictReader(open(os.path.join(folder, "runs.csv"))))
+
+
+# ----------------------------------------------------------------------------- bad input
+
+BAD = [
+    ('[initial.flight_path_angel]\ndistribution = "normal"\nsigma = "1 deg"\n',
+     "initial.flight_path_angel", "unknown key"),
+    ('[initial.flight_path_angle]\ndistribution = "normal"\nsigma = "1 ft"\n',
+     "initial.flight_path_angle.sigma", "ft is a unit of length"),
+    ('[initial.flight_path_angle]\ndistribution = "normal"\nsigma = 0.1\n',
+     "initial.flight_path_angle.sigma", "bare number"),
+    ('[initial.flight_path_angle]\ndistribution = "gaussian"\nsigma = "1 deg"\n',
+     "initial.flight_path_angle.distribution", "gaussian"),
+    ('[initial.flight_path_angle]\ndistribution = "normal"\nsigma = "-1 deg"\n',
+     "initial.flight_path_angle.sigma", "at least 0"),
+    ('[initial.flight_path_angle]\ndistribution = "uniform"\nsigma = "1 deg"\n',
+     "initial.flight_path_angle.sigma", "takes low, high, half_width, mean"),
+    ('[initial.speed]\ndistribution = "uniform"\nlow = "24100 ft/s"\nhigh = "24000 ft/s"\n',
+     "initial.speed", "low 24100 is above high 24000"),
+    ('[initial.alpha]\ndistribution = "uniform"\nlow = "10 deg"\nhigh = "70 deg"\n',
+     "initial.alpha", "high 70 deg"),
+    ('[model.rotation]\ndistribution = "normal"\nsigma = 0.1\n',
+     "model.rotation", "cannot be dispersed"),
+    ('[initial.speed]\ndistribution = "normal"\nsigma = "1 ft/s"\n'
+     '[initial.altitude]\ndistribution = "normal"\nsigma = "1 ft"\n'
+     '[[correlation]]\nkeys = ["initial.speed", "initial.heading"]\nrho = 0.3\n',
+     "correlation[0].keys", "not dispersed"),
+    ('[initial.speed]\ndistribution = "normal"\nsigma = "1 ft/s"\n'
+     '[initial.altitude]\ndistribution = "normal"\nsigma = "1 ft"\n'
+     '[[correlation]]\nkeys = ["initial.speed", "initial.altitude"]\nrho = 1.5\n',
+     "correlation[0].rho", "between -1 and 1"),
+    ('[initial.speed\ndistribution = "normal"\n', "", "not valid TOML"),
+]
+
+
+@pytest.mark.parametrize("text,key,problem", BAD)
+def test_bad_dispersion_file_one_line_exit_2(tmp_path, text, key, problem):
+    disp = _write(tmp_path, text)
+    p = _campaign(tmp_path, "out", disp, 4)
+    assert p.returncode == 2, p.stdout + p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1, p.stderr
+    assert "Traceback" not in p.stderr
+    assert lines[0].startswith(f"udoftt: {disp}: {key}"), lines[0]
+    assert problem in lines[0], lines[0]
+    assert not (tmp_path / "out").exists()          # nothing ran, nothing written
+
+
+def test_missing_dispersion_file_exit_2(tmp_path):
+    p = _campaign(tmp_path, "out", str(tmp_path / "nope.toml"), 4)
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, p.stderr
+
+
+# ------------------------------------------------------------------- reproducible to the bit
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _dask_cli() -> str:
+    return os.path.join(os.path.dirname(sys.executable), "dask")
+
+
+def _wait_workers(address, n, timeout=120):
+    from dask.distributed import Client
+
+    with Client(address, timeout="30s") as c:
+        c.wait_for_workers(n, timeout=timeout)
+
+
+@pytest.mark.slow
+def test_same_bits_on_1_and_2_workers_and_a_dask_cluster(tmp_path):
+    pytest.importorskip("dask.distributed")
+    disp = _write(tmp_path, SMALL)
+    runs = 20
+    p1 = _campaign(tmp_path, "w1", disp, runs, "--workers", "1", "--no-pictures")
+    assert p1.returncode == 0, p1.stderr
+    p2 = _campaign(tmp_path, "w2", disp, runs, "--workers", "2", "--no-pictures")
+    assert p2.returncode == 0, p2.stderr
+
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    procs = []
+    logs = open(tmp_path / "dask.log", "w")
+    try:
+        procs.append(subprocess.Popen([_dask_cli(), "scheduler", "--host", "127.0.0.1",
+                                       "--port", str(port), "--no-dashboard"],
+                                      stdout=logs, stderr=subprocess.STDOUT, cwd=tmp_path))
+        for _ in range(2):
+            procs.append(subprocess.Popen([_dask_cli(), "worker", address, "--nworkers", "1",
+                                           "--nthreads", "1", "--no-dashboard",
+                                           "--listen-address", "tcp://127.0.0.1:0"],
+                                          stdout=logs, stderr=subprocess.STDOUT, cwd=tmp_path))
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                _wait_workers(address, 2)
+                break
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(1)
+        pd = _campaign(tmp_path, "dask", disp, runs, "--cluster", address, "--no-pictures")
+        assert pd.returncode == 0, pd.stderr + open(tmp_path / "dask.log").read()[-3000:]
+        assert f"on dask scheduler {address}" in pd.stdout
+    finally:
+        for p in procs[::-1]:
+            p.terminate()
+        for p in procs[::-1]:
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        logs.close()
+
+    r1, r2, rd = (_records(tmp_path / d) for d in ("w1", "w2", "dask"))
+    assert sorted(r1) == list(range(-1, runs))
+    assert len({json.dumps(r1[i]["values"]) for i in range(runs)}) == runs   # really dispersed
+    for i in r1:
+        assert json.dumps(r1[i], sort_keys=True) == json.dumps(r2[i], sort_keys=True), i
+        assert json.dumps(r1[i], sort_keys=True) == json.dumps(rd[i], sort_keys=True), i
+    assert open(tmp_path / "w1" / "runs.csv").read() == open(tmp_path / "dask" / "runs.csv").read()
+    assert open(tmp_path / "w1" / "summary.json").read() == \
+        open(tmp_path / "w2" / "summary.json").read()
+
+
+def test_run_reflown_alone_equals_its_row(tmp_path):
+    disp = _write(tmp_path, SMALL)
+    p = _campaign(tmp_path, "c", disp, 6, "--workers", "2", "--no-pictures")
+    assert p.returncode == 0, p.stderr
+    row = _rows(tmp_path / "c")[4]
+    assert row["run"] == "4"
+    # the campaign prints the line that re-flies run 0; every row carries its own --set values
+    assert "re-fly run 0 alone: udoftt run case1 --set " in p.stdout
+    hist = tmp_path / "run4.csv"
+    q = udoftt("run", "case1", *shlex.split(row["set"]), "--out", str(hist), "--every", "1")
+    assert q.returncode == 0, q.stderr
+    samples = list(csv.DictReader(open(hist)))
+    for col, key in (("max_heat_btu_ft2_s", "heat_btu_ft2_s"), ("max_qbar_psf", "qbar_psf"),
+                     ("max_load_g", "load_factor_g")):
+        assert max(float(s[key]) for s in samples) == float(row[col]), col
+    crossing = [l for l in q.stdout.splitlines() if l.startswith("end (crossing)")][0].split()
+    # the printed end (crossing): ..., lat (2 decimals), lon (2 decimals), psi, t (1 decimal)
+    assert crossing[-5] == f"{float(row['end_lat_deg']):+.2f}"
+    assert crossing[-4] == f"{float(row['end_lon_deg']):+.2f}"
+    assert crossing[-2] == f"{float(row['flight_time_s']):,.1f}"
+    # and the dispersed values in its columns are the ones in its --set items
+    assert f'initial.flight_path_angle="{row["initial.flight_path_angle [deg]"]} deg"' \
+        in row["set"]
+
+
+def test_zero_sigma_campaign_is_the_nominal_run(tmp_path):
+    disp = _write(tmp_path, """
+[initial.flight_path_angle]
+distribution = "normal"
+sigma = "0 deg"
+[initial.speed]
+distribution = "uniform"
+half_width = "0 ft/s"
+[initial.heading]
+distribution = "truncated_normal"
+sigma = "0 deg"
+low = "89 deg"
+""")
+    p = _campaign(tmp_path, "z", disp, 3, "--workers", "2", "--no-pictures")
+    assert p.returncode == 0, p.stderr
+    recs = _records(tmp_path / "z")
+    nominal = {k: v for k, v in recs[-1].items() if k not in ("index", "values", "set")}
+    for i in range(3):
+        run = {k: v for k, v in recs[i].items() if k not in ("index", "values", "set")}
+        assert run == nominal, i
+    # the nominal is `udoftt run case1 --dt 1`, bit for bit (its samples' peaks, its end)
+    hist = tmp_path / "nominal.csv"
+    q = udoftt("run", "case1", "--dt", "1", "--out", str(hist), "--every", "1")
+    assert q.returncode == 0, q.stderr
+    samples = list(csv.DictReader(open(hist)))
+    assert max(float(s["heat_btu_ft2_s"]) for s in samples) == nominal["max_heat_btu_ft2_s"]
+    assert max(float(s["qbar_psf"]) for s in samples) == nominal["max_qbar_psf"]
+    assert int(samples[-1]["frame"]) == nominal["steps"]        # dt 1 s: one step a frame
+    for r in _rows(tmp_path / "z"):
+        assert float(r["downrange_nmi"]) == 0.0 and float(r["crossrange_nmi"]) == 0.0
+
+
+@pytest.mark.slow
+def test_small_symmetric_dispersions_mean_and_linear_sigma(tmp_path):
+    """The mean footprint of small symmetric dispersions is the nominal within the sampling
+    error, and its sigma doubles when the input sigmas double (the same seed: the same normal
+    scores, so only the response's linearity is tested)."""
+    runs = 30
+    text = """
+[initial.flight_path_angle]
+distribution = "normal"
+sigma = "{g} deg"
+[initial.heading]
+distribution = "normal"
+sigma = "{h} deg"
+"""
+    out = {}
+    for name, scale in (("s1", 1.0), ("s2", 2.0)):
+        disp = _write(tmp_path, text.format(g=0.005 * scale, h=0.01 * scale), name + ".toml")
+        p = _campaign(tmp_path, name, disp, runs, "--workers", "2", "--no-pictures")
+        assert p.returncode == 0, p.stderr
+        out[name] = json.load(open(tmp_path / name / "summary.json"))["statistics"]
+    for col in ("downrange_nmi", "crossrange_nmi"):
+        s1, s2 = out["s1"][col], out["s2"][col]
+        assert s1["sigma"] > 0.05, (col, s1)              # a real footprint, not a point
+        for s in (s1, s2):
+            assert abs(s["mean"]) < 3.0 * s["sigma"] / runs ** 0.5, (col, s)
+        assert abs(s2["sigma"] / s1["sigma"] - 2.0) < 0.05, (col, s1, s2)
+
+
+def test_failed_runs_are_recorded_and_the_campaign_goes_on(tmp_path):
+    disp = _write(tmp_path, """
+[controller.zeta]
+distribution = "normal"
+sigma = 0.6
+""")
+    p = _campaign(tmp_path, "f", disp, 12, "--workers", "2", seed=3)
+    assert p.returncode == 0, p.stderr
+    rows = _rows(tmp_path / "f")
+    assert len(rows) == 12
+    failed = [r for r in rows if r["end_reason"] == "error"]
+    flown = [r for r in rows if r["end_reason"] == "altitude_below"]
+    assert failed and flown and len(failed) + len(flown) == 12
+    for r in failed:
+        assert float(r["controller.zeta"]) <= 0.0
+        assert "controller.zeta: expected a damping ratio greater than 0" in r["error"]
+    summary = json.load(open(tmp_path / "f" / "summary.json"))
+    assert summary["runs_failed"] == len(failed)
+    assert f"{len(failed)} failed" in p.stdout
+    for name in ("footprint.png", "histograms.png", "hv.png", "campaign.rrd"):
+        assert (tmp_path / "f" / name).stat().st_size > 1000, name
+
+
+@pytest.mark.slow
+def test_interrupted_campaign_resumes_without_redoing_runs(tmp_path):
+    disp = _write(tmp_path, SMALL)
+    out = tmp_path / "i"
+    runs = 40
+    proc = subprocess.Popen([sys.executable, "-m", "sim_server", "montecarlo", "case1",
+                             "--runs", str(runs), "--dispersions", disp, "--seed", "7",
+                             "--dt", "1", "--workers", "1", "--no-pictures", "--out", str(out)],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    jl = out / "runs.jsonl"
+    deadline = time.monotonic() + 300
+    while not (jl.exists() and len(jl.read_text().splitlines()) >= 4):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    assert "interrupted" in stderr and f"--resume {out}" in stderr
+    before = jl.read_text().splitlines()
+    kept = {json.loads(l)["index"] for l in before}
+    assert 4 <= len(kept) < runs + 1, len(kept)
+    assert len(_rows(out)) == len(kept - {-1})          # the finished runs are in the table
+
+    p = udoftt("montecarlo", "--resume", str(out), timeout=900)
+    assert p.returncode == 0, p.stderr
+    assert f"({len(kept - {-1})} already done)" in p.stdout
+    after = jl.read_text().splitlines()
+    assert after[:len(before)] == before                 # finished runs kept as they were
+    recs = _records(out)                                 # and none flown twice
+    assert sorted(recs) == list(range(-1, runs))
+    # the resumed campaign is the uninterrupted one: compare a few runs flown afresh
+    from sim_server.montecarlo.flight import fly_run
+    for i in (0, runs - 1):
+        fresh = fly_run("case1", recs[i]["set"], i)
+        assert {k: v for k, v in recs[i].items() if k not in ("values", "set")} == \
+            json.loads(json.dumps(fresh))
