@@ -162,7 +162,7 @@ def test_same_bits_on_1_and_2_workers_and_a_dask_cluster(tmp_path):
         for _ in range(2):
             procs.append(subprocess.Popen([_dask_cli(), "worker", address, "--nworkers", "1",
                                            "--nthreads", "1", "--no-dashboard",
-                                           "--listen-address", "tcp://127.0.0.1:0"],
+                                           "--host", "127.0.0.1"],
                                           stdout=logs, stderr=subprocess.STDOUT, cwd=tmp_path))
         deadline = time.monotonic() + 60
         while True:
