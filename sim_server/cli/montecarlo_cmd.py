@@ -29,6 +29,9 @@ def add_parser(sub) -> None:
                    help="continue the campaign in DIR (or in --out) without redoing its runs")
     p.add_argument("--sample-every", type=float, default=1.0, metavar="S",
                    help="sim-time interval of the samples the peaks are taken from (default 1 s)")
+    p.add_argument("--kernel", choices=("python", "numba"),
+                   help="stepping kernel in every worker (default: $UDOFTT_KERNEL, else numba "
+                   "when installed; the same bits either way)")
     p.add_argument("--no-pictures", action="store_true", help="skip the PNGs and the .rrd")
     p.set_defaults(func=run)
 
@@ -158,7 +161,7 @@ def run(args) -> int:
     interrupted = False
     try:
         completed = mc.fly_campaign(camp, dispersions, executor, args.out, done, progress,
-                                    stop_note)
+                                    stop_note, kernel=args.kernel)
         interrupted = not completed
     finally:
         if interrupted:

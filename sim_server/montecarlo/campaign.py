@@ -148,7 +148,7 @@ class Progress:
 
 def fly_campaign(campaign: Campaign, dispersions, executor, out_dir: str,
                  done: dict[int, dict], progress: Progress | None = None,
-                 stop_note=None) -> bool:
+                 stop_note=None, kernel: str | None = None) -> bool:
     """Fly the nominal and every run not in `done` on `executor`, appending each finished
     run to runs.jsonl and to `done`. Returns False when interrupted (Ctrl-C): the runs in
     flight are finished and kept, the others are not started (a second Ctrl-C drops them)."""
@@ -158,7 +158,7 @@ def fly_campaign(campaign: Campaign, dispersions, executor, out_dir: str,
     for i in todo:
         values, items = run_items(campaign, dispersions, i)
         f = executor.submit(fly_run, campaign.scenario, items, i, campaign.sample_every_s,
-                            campaign.trace_every_s)
+                            campaign.trace_every_s, kernel)
         pending[f] = (i, values, items)
     n_done = sum(1 for i in done if i != NOMINAL)
     completed = True

@@ -14,22 +14,24 @@ PEAKS = (("max_heat_btu_ft2_s", "heat_btu_ft2_s"), ("max_qbar_psf", "qbar_psf"),
 
 
 def fly_run(scenario: str, items: list[str], index: int, sample_every_s: float = 1.0,
-            trace_every_s: float = 10.0) -> dict:
-    """Run `index`'s outcome; a run that raises is returned with its reason, not raised."""
+            trace_every_s: float = 10.0, kernel: str | None = None) -> dict:
+    """Run `index`'s outcome; a run that raises is returned with its reason, not raised.
+    `kernel`: "python" or "numba" (None: the worker process's default, sim_server.kernel);
+    both give the same bits."""
     try:
-        return {"index": index, **_fly(scenario, items, sample_every_s, trace_every_s)}
+        return {"index": index, **_fly(scenario, items, sample_every_s, trace_every_s, kernel)}
     except Exception as e:                       # noqa: BLE001 - recorded, the campaign goes on
         reason = getattr(e, "message", None) or str(e)
         return {"index": index, "error": f"{type(e).__name__}: {' '.join(reason.split())}"}
 
 
-def _fly(scenario, items, sample_every_s, trace_every_s) -> dict:
+def _fly(scenario, items, sample_every_s, trace_every_s, kernel) -> dict:
     from sim_server import fast_time
     from sim_server.scenario.loader import load_scenario
     from sim_server.simulation import Simulation
 
     sc = load_scenario(scenario, items)
-    sim = Simulation(sc)
+    sim = Simulation(sc, kernel_name=kernel)
     peaks = {name: float("-inf") for name, _ in PEAKS}
     trace_v, trace_h = [], []
     next_trace = [0.0]
