@@ -121,10 +121,13 @@ def run(args) -> int:
         raise UserError(f"--workers: expected at least 1, got {args.workers}")
     if args.workers is not None and args.cluster:
         raise UserError("--workers and --cluster: the cluster has its own workers")
+    from sim_server import vehicles
+
+    vehicle = vehicles.for_scenario(camp.scenario)
+    if vehicle is not vehicles.GLIDER:
+        raise UserError(f"{camp.scenario}: montecarlo flies the {vehicles.GLIDER.label}; "
+                        f"campaigns for the {vehicle.label} are not built yet")
     scenario = load_scenario(camp.scenario, list(camp.base_items))   # exit 2 if bad
-    if _is_boost(camp.scenario):
-        raise UserError(f"{camp.scenario}: montecarlo flies re-entry scenarios (boost "
-                        "campaigns are not built yet)")
     dispersions = _load_dispersions(camp)
     try:
         done = mc.prepare_folder(args.out, camp, resume)
@@ -178,12 +181,6 @@ def run(args) -> int:
               f"with: udoftt montecarlo --resume {args.out}", file=sys.stderr)
         return 130
     return 0
-
-
-def _is_boost(name: str) -> bool:
-    from sim_server.cli.boost_run import is_boost
-
-    return is_boost(name)
 
 
 def _write_results(args, camp, dispersions, done, scenario) -> None:
