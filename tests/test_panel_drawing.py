@@ -76,3 +76,13 @@ def test_adi_near_the_vertical_folds_bank_into_heading_continuously():
         prev = (b, h)
     b, h = attitude.adi_bank_heading(-89.9, 30.0, 10.0)
     assert abs(b) < 0.5 and abs(((h - 40.0) + 180) % 360 - 180) < 0.5
+
+
+def test_demo_closing_lines_say_how_to_look_at_the_recording_headless():
+    from sim_server.cli.demo_cmd import recording_hints
+    lines = recording_hints("demo/case3.rrd", "demo/sessions/x.msgpack", "0.0.0.0")
+    text = "\n".join(lines)
+    assert "rerun demo/case3.rrd" in text
+    assert "rerun --web-viewer --bind 127.0.0.1 --web-viewer-port 9090 demo/case3.rrd" in text
+    assert "ssh -L 9090:127.0.0.1:9090" in text
+    assert "udoftt panel --session demo/sessions/x.msgpack --web" in text

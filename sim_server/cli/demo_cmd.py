@@ -140,11 +140,24 @@ def run(args) -> int:
     (_boost_summary if args.what == "boost" else _summary)(session_path)
     print(f"\nsession: {session_path}")
     if not args.no_panel:
-        print(f"panel recording: {rrd} (open it with: rerun {rrd})")
+        for line in recording_hints(rrd, session_path, args.web_bind):
+            print(line)
     if console_rc not in (0, None):
         print(f"demo: the console exited with {console_rc}", file=sys.stderr)
         return 3
     return 0
+
+
+def recording_hints(rrd: str, session_path: str, web_bind: str = "127.0.0.1") -> list[str]:
+    """The demo's closing lines: where the panel's recording is and how to look at it, with a
+    display or on a headless host (a browser elsewhere, through an ssh tunnel)."""
+    host = "127.0.0.1" if web_bind in ("0.0.0.0", "::") else web_bind
+    return [f"panel recording: {rrd}",
+            f"  with a display:   rerun {rrd}",
+            f"  on a headless host: rerun --web-viewer --bind {host} --web-viewer-port 9090 {rrd}",
+            "    and open the URL it prints in a browser (from another machine: "
+            "ssh -L 9090:127.0.0.1:9090 -L 9876:127.0.0.1:9876 HOST first);",
+            f"    or redraw the session: udoftt panel --session {session_path} --web"]
 
 
 def _script_path(name: str) -> str:
