@@ -100,8 +100,9 @@ def _san(names):
 
 
 def make_leaf(folder: str, ca, stem: str, cn: str, names, server: bool) -> tuple[str, str]:
-    """A certificate signed by the CA: for a server (SAN = names; also usable as a client when
-    the server connects to a router) or a client (CN = its identity). (cert path, key path)"""
+    """A certificate signed by the CA, CN = the identity `cn`: for a server (SAN = names, which
+    clients check; also usable as a client when the server connects to a router) or a client.
+    (cert path, key path)"""
     from cryptography import x509
     from cryptography.hazmat.primitives import hashes
     from cryptography.x509.oid import ExtendedKeyUsageOID

@@ -213,3 +213,52 @@ def test_console_through_a_router_on_loopback(server_factory, tmp_path):
     finally:
         router.terminate()
         router.wait(10)
+
+
+def test_mutual_tls_roles_by_certificate_name(tmp_path):
+    """A router under --mtls with a role given to a certificate's common name: that client
+    watches without a password; a client without a certificate is refused, saying why."""
+    certs = tmp_path / "c"
+    assert udoftt("certs", str(certs), "--server", "router=localhost,127.0.0.1",
+                  "--server", "srv=localhost", "--client", "panel-3").returncode == 0
+    (certs / "roles.toml").write_text('[certificates]\npanel-3 = "observer"\nsrv = "server"\n')
+    c = lambda n: str(certs / n)      # noqa: E731
+    rport, sport = free_port(), free_port()
+    rep = f"tls/127.0.0.1:{rport}"
+    router = subprocess.Popen([sys.executable, "-m", "sim_server", "router", "--listen", rep,
+                               "--tls-cert", c("router.pem"), "--tls-key", c("router-key.pem"),
+                               "--tls-ca", c("ca.pem"), "--mtls", "--roles", c("roles.toml")],
+                              cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    server = None
+    try:
+        line = router.stdout.readline()
+        assert "mutual TLS, access control for 2 identities" in line, line
+        server = subprocess.Popen([sys.executable, "-m", "sim_server", "serve", "case3",
+                                   "--no-record", "--id", "m", "--listen",
+                                   f"tcp/127.0.0.1:{sport}", "--connect", rep, "--tls-ca",
+                                   c("ca.pem"), "--mtls", "--tls-cert", c("srv.pem"),
+                                   "--tls-key", c("srv-key.pem")], cwd=REPO,
+                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        assert "udoftt serve: case3 as sim id m" in server.stdout.readline()
+        sec = BusSecurity(tls_ca=c("ca.pem"), tls_cert=c("client-panel-3.pem"),
+                          tls_key=c("client-panel-3-key.pem"))
+        assert sec.identity == "panel-3"
+        from instruments.source import ZenohSource
+        src = ZenohSource(rep, None, None, security=sec)
+        try:
+            assert src.sim_id == "m"
+            got = []
+            end = time.monotonic() + 20
+            while len(got) < 50 and time.monotonic() < end:
+                got += src.drain()[0]
+                time.sleep(0.05)
+            assert len(got) >= 50
+        finally:
+            src.close()
+        with pytest.raises(BusError, match="requires a client certificate"):
+            client_session(rep, security=BusSecurity(tls_ca=c("ca.pem")), wait_s=5)
+    finally:
+        for p in (server, router):
+            if p is not None:
+                p.terminate()
+                p.wait(10)

@@ -13,8 +13,9 @@ def add_parser(sub) -> None:
                        "password files are mode 600; nothing is overwritten.")
     p.add_argument("dir", help="folder for the files (made if absent)")
     p.add_argument("--server", action="append", default=[], metavar="STEM=NAME[,NAME...]",
-                   help="a server certificate STEM.pem for these DNS names / IP addresses, "
-                   "e.g. router=router.lab,192.0.2.10; repeatable")
+                   help="a server certificate STEM.pem for these DNS names / IP addresses "
+                   "(its common name is STEM, the name a roles file gives it under "
+                   "[certificates]), e.g. router=router.lab,192.0.2.10; repeatable")
     p.add_argument("--client", action="append", default=[], metavar="CN",
                    help="a client certificate client-CN.pem with this common name; repeatable")
     p.add_argument("--user", action="append", default=[], metavar="NAME",
@@ -46,7 +47,7 @@ def certs(args) -> int:
         key, cert, made = load_or_make_ca(args.dir)
         print(f"{'made' if made else 'using'} CA {os.path.join(args.dir, 'ca.pem')}")
         for stem, names in servers:
-            c, k = make_leaf(args.dir, (key, cert), stem, names[0], names, server=True)
+            c, k = make_leaf(args.dir, (key, cert), stem, stem, names, server=True)
             print(f"server {c} (key {k}) for {', '.join(names)}")
         for cn in args.client:
             c, k = make_leaf(args.dir, (key, cert), f"client-{cn}", cn, [cn], server=False)

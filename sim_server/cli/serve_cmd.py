@@ -53,8 +53,8 @@ def add_parser(sub) -> None:
                    "needs TLS and authentication (or --insecure)")
     r.add_argument("--connect", action="append", default=[], metavar="EP",
                    help="server endpoint(s) to connect to (default the loopback server; with "
-                   "--users none: the server connects to the router, as a user with the "
-                   "server role)")
+                   "--users, --mtls or --roles none: the server connects to the router, as an "
+                   "identity with the server role)")
     add_server_options(r)
     r.set_defaults(func=router)
 
@@ -261,7 +261,8 @@ def router(args) -> int:
     listen = args.listen or [ROUTER_ENDPOINT]
     # a router with users authenticates who connects to it; a link it opens itself to a
     # server has no identity its access control could admit, so the server connects instead
-    connect = args.connect or ([] if sec.users_file else [schema.DEFAULT_ENDPOINT])
+    secured = sec.users_file or sec.mtls or sec.roles is not None
+    connect = args.connect or ([] if secured else [schema.DEFAULT_ENDPOINT])
     try:
         z = open_session(listen, connect, mode="router", security=sec)
     except BusError as e:
