@@ -2,7 +2,7 @@
 
 Each tick: take the newest state; report the server gone / back (its liveliness token
 `alive/server`) and what the server's events say (who applied what, pause, reset, the
-end); poll the keyboard (pygame window or terminal), the joystick and the script; redraw the
+end; clock slips summarised, sim_server.event_text); poll the keyboard (pygame window or terminal), the joystick and the script; redraw the
 status line. Killing the console leaves the server flying: it holds nothing the server needs.
 """
 from __future__ import annotations
@@ -12,46 +12,9 @@ from dataclasses import dataclass
 
 from operator_console.pilot import Increments, Pilot
 from operator_console.status_line import StatusDisplay, format_status
+from sim_server.event_text import SlipSummary, describe_event
 
 TICK_S = 0.02
-EVENTS_SHOWN = ("first_altitude_minimum", "first_altitude_maximum", "command_applied",
-                "paused", "resumed", "reset", "restored", "speed", "end", "limit_heating",
-                "limit_qbar", "limit_load_factor", "clock_slip")
-
-
-@dataclass
-class Options:
-    script: object = None           # sim_server.script.Script
-    resume: bool = False
-    keyboard: str | None = None     # None | "window" | "terminal"
-    mapping: object = None          # operator_console.mapping.Mapping
-    increments: Increments = Increments()
-    exit_at_end: bool | None = None  # default: scripted-only consoles exit at the end
-
-
-def describe_event(e: dict) -> str | None:
-    kind = e.get("kind")
-    if kind not in EVENTS_SHOWN:
-        return None
-    d = e.get("data") if isinstance(e.get("data"), dict) else {}
-    at = f"t {float(e.get('t_s', 0.0)):.2f} s, frame {e.get('frame')}"
-    if kind == "command_applied":
-        what = d.get("kind", "?")
-        if what in ("alpha", "beta", "bank"):
-            what += f" {d.get('op')} {float(d.get('value_deg', 0.0)):g} deg"
-        elif what == "mode":
-            what += f" {d.get('mode')}"
-        return f"applied ({at}): {what} by {d.get('origin') or '?'} [{d.get('id', '')}]"
-    if kind in ("first_altitude_minimum", "first_altitude_maximum"):
-        return f"{kind.replace('_', ' ')} ({at}): h {float(d.get('alt_ft', 0.0)):,.0f} ft"
-    if kind == "end":
-        return f"end of scenario ({at}): {d.get('reason', '?')}"
-    if kind.startswith("limit_"):
-        side = "above" if d.get("above") else "below"
-        return f"{kind} ({at}): {side} {d.get('limit')} ({float(d.get('value', 0.0)):.1f})"
-    who = d.get("origin")
-    extra = f" value {d.get('value')}" if kind == "speed" else ""
-    return f"{kind}{extra} ({at})" + (f" by {who}" if who else "")
 
 
 class Console:
@@ -83,6 +46,7 @@ class Console:
             self.joystick = JoystickInput(pygame, opts.mapping, self.pilot, self.display)
         self.ended = False
         self.gone_since = None
+        self.slips = SlipSummary()
         interactive = opts.keyboard is not None or opts.mapping is not None
         self.exit_at_end = opts.exit_at_end if opts.exit_at_end is not None else (
             self.player is not None and not interactive)
@@ -98,9 +62,15 @@ class Console:
             e = link.events.popleft()
             if e.get("kind") == "end":
                 self.ended = True
+            if e.get("kind") == "clock_slip":
+                self.slips.add(e)                # summarised below, not one line each
+                continue
             text = describe_event(e)
             if text:
                 self.display.message(text)
+        slip_note = self.slips.due(time.monotonic())
+        if slip_note:
+            self.display.message(slip_note)
         while link.presence:
             alive = link.presence.popleft()
             if alive and self.gone_since is not None:
@@ -113,8 +83,13 @@ class Console:
                     self.ended = False
             elif not alive and self.gone_since is None:
                 self.gone_since = time.monotonic()
-                self.display.message(f"server gone: udoftt/{link.sim_id} (waiting for it to come "
-                                     "back; nothing acked is sent again)")
+                if self.ended:
+                    # the flight is over and its server has gone: that is a normal finish
+                    self.display.message(f"server finished: udoftt/{link.sim_id} (the flight "
+                                         "had ended)")
+                else:
+                    self.display.message(f"server gone: udoftt/{link.sim_id} (waiting for it to "
+                                         "come back; nothing acked is sent again)")
         actions = []
         if self.pg is not None and (self.window is not None or self.joystick is not None):
             for ev in self.pg.event.get():
@@ -162,6 +137,9 @@ class Console:
                 time.sleep(delay)
             else:
                 nxt = time.monotonic()
+        final = self.slips.final()
+        if final:
+            self.display.message(final)
         self.display.close()
         if self.player is not None and self.player.denied:
             return 3                    # the script could not be flown: not permitted

@@ -29,6 +29,10 @@ class JoystickInput:
         self._last_value: dict = {}             # command -> last absolute value sent
         self.period = 1.0 / mapping.send_rate_hz
         pygame.joystick.init()
+        if pygame.joystick.get_count() == 0:
+            # not an error (a joystick plugged in later is picked up), but never silent
+            display.message("joystick: none connected; waiting for one (it is used as soon "
+                            "as it is plugged in)")
 
     # ----- events --------------------------------------------------------------------------
     def handle(self, event) -> str | None:

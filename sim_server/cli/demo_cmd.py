@@ -30,7 +30,9 @@ def add_parser(sub) -> None:
                    help="speed factor (default 10 for re-entry: Case III's 2,149 s take about "
                    "3.6 minutes, and with the panel beside it 20x already overloads two cores; "
                    "2 for the boost's 216 s)")
-    p.add_argument("--listen", default=schema.DEFAULT_ENDPOINT, metavar="EP")
+    p.add_argument("--listen", default=schema.DEFAULT_ENDPOINT, metavar="EP",
+                   help=f"the server's Zenoh endpoint (default {schema.DEFAULT_ENDPOINT}, "
+                   "loopback only; tcp/0.0.0.0:7447 in Docker)")
     p.add_argument("--insecure", action="store_true",
                    help="let the demo's server listen beyond loopback without TLS and "
                    "authentication (inside a container, whose published ports you choose)")
@@ -98,7 +100,7 @@ def run(args) -> int:
 
     server = subprocess.Popen(_udoftt("serve", scenario, "--id", sim_id, "--listen", args.listen,
                                       "--speed", args.speed, "--paused", "--exit-at-end",
-                                      "--sessions-dir", sessions,
+                                      "--quiet", "--sessions-dir", sessions,
                                       *(["--insecure"] if args.insecure else [])))
     procs.append(server)
     try:

@@ -75,7 +75,7 @@ def run(args) -> int:
         mode = "exactly" if args.tolerance == 0.0 else f"within {args.tolerance:g}"
         start = f" from t = {res.start_t_s:g} s" if res.start_t_s > 0.0 else ""
         print(f"{args.file}: {res.frames_compared} state frames re-flown{start} {mode} "
-              f"(scenario {res.scenario.name}, {len(session.of_type('command'))} commands)")
+              f"(scenario {res.scenario.name}, {_n(len(session.of_type('command')), 'command')})")
     if args.to_rrd:
         from sim_server.cli.main import main as udoftt_main
         rc = udoftt_main(["panel", "--session", args.file, "--save", args.to_rrd])
@@ -86,3 +86,8 @@ def run(args) -> int:
         from sim_server.replay_publish import publish
         status = publish(session, args)
     return status
+
+
+def _n(k: int, word: str) -> str:
+    """'1 command', '5 commands'."""
+    return f"{k:,} {word}{'' if k == 1 else 's'}"

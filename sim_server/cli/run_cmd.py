@@ -98,7 +98,23 @@ def dt_overrides(scenario: str, overrides, dt: float | None) -> list[str]:
 def run(args) -> int:
     from sim_server import vehicles
 
+    _check_out(args.out)
     return vehicles.for_scenario(args.scenario).call("run", args)
+
+
+def _check_out(out) -> None:
+    """--out is checked before flying: a run of a minute must not end with "cannot write"."""
+    import os
+
+    from sim_server.cli.errors import UserError
+    if not out:
+        return
+    folder = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(folder):
+        raise UserError(f"--out {out}: no folder {folder} to write into", 3)
+    if os.path.isdir(out):
+        raise UserError(f"--out {out}: is a folder (give a file name ending in .csv or "
+                        ".msgpack)", 3)
 
 
 def run_glider(args) -> int:

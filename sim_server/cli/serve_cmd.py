@@ -24,16 +24,22 @@ def add_parser(sub) -> None:
     p.add_argument("--connect", action="append", default=[], metavar="EP",
                    help="Zenoh endpoint to connect to (a router); repeatable")
     p.add_argument("--id", metavar="NAME", help="sim id (default: the scenario name)")
-    p.add_argument("--sessions-dir", default="sessions", metavar="DIR")
+    p.add_argument("--sessions-dir", default="sessions", metavar="DIR",
+                   help="folder for the session file (default ./sessions, created if missing)")
     p.add_argument("--state-rate", type=float, default=10.0, metavar="HZ",
                    help="recorded state frames per sim second (default 10)")
     p.add_argument("--snapshot-every", type=float, default=10.0, metavar="S",
                    help="sim seconds between the session's archive snapshots, which rewind, "
                    "--resume and replay --from start at (default 10; 0: none)")
     p.add_argument("--no-record", action="store_true", help="do not write a session file")
-    p.add_argument("--exit-at-end", action="store_true", help="exit when the scenario ends")
+    p.add_argument("--exit-at-end", action="store_true",
+                   help="exit when the scenario ends (default: stay up with the final state "
+                   "until Ctrl-C)")
+    p.add_argument("--quiet", action="store_true",
+                   help="print only the banner and errors, not the flight's events")
     p.add_argument("--paused", action="store_true", help="start paused")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help='override one scenario value, e.g. --set stop.time="300 s"; repeatable')
     p.add_argument("--kernel", choices=("python", "numba"),
                    help="stepping kernel (default: $UDOFTT_KERNEL, else numba when installed)")
     p.add_argument("--stats-dump", metavar="FILE",
@@ -58,7 +64,9 @@ def add_parser(sub) -> None:
     add_server_options(r)
     r.set_defaults(func=router)
 
-    s = sub.add_parser("sessions", help="header and summary of session files")
+    s = sub.add_parser("sessions", help="header and summary of session files",
+                       description="info FILE: one session's header, record counts and trailer; "
+                       "list DIR: the same for every .msgpack file in a folder.")
     s.add_argument("what", choices=["info", "list"])
     s.add_argument("path", help="a session file (info) or a folder (list)")
     s.set_defaults(func=sessions)
@@ -89,6 +97,8 @@ def serve(args) -> int:
     if not (math.isfinite(args.snapshot_every) and args.snapshot_every >= 0.0):
         raise UserError(f"--snapshot-every: expected sim seconds >= 0, got {args.snapshot_every}")
     args.security = _security(args)
+    if args.at is not None and not args.resume:
+        raise UserError("--at: only with --resume FILE (the sim time to resume that session at)")
     if args.resume:
         return _serve_resumed(args, speed)
     from sim_server import vehicles
@@ -123,11 +133,19 @@ def serve_glider(args, speed) -> int:
                              state_rate_hz=args.state_rate, exit_at_end=args.exit_at_end,
                              record=not args.no_record, start_paused=args.paused,
                              stats_dump=args.stats_dump, snapshot_every_s=args.snapshot_every,
-                             security=args.security),
+                             security=args.security, on_event=_terminal(args)),
         lambda srv: f"udoftt serve: {sc.name} as sim id {srv.sim_id} on "
                     f"{', '.join(public_endpoints(listen))}, {srv.rate_hz:g} Hz, speed "
                     f"{srv._speed_value()}; session {srv.session_path or '(not recorded)'}"
                     f"{describe_security(args.security)}")
+
+
+def _terminal(args):
+    """What serve prints while it flies (nothing with --quiet)."""
+    if getattr(args, "quiet", False):
+        return None
+    from sim_server.event_text import TerminalEvents
+    return TerminalEvents(args.exit_at_end)
 
 
 def _open_and_serve(args, make_server, banner) -> int:
@@ -153,7 +171,11 @@ def _open_and_serve(args, make_server, banner) -> int:
         raise UserError(f"zenoh: {e}", e.code) from None
     install_signal_handlers(srv)
     print(banner(srv), flush=True)
-    return srv.serve_forever()
+    try:
+        return srv.serve_forever()
+    finally:
+        if srv.on_event is not None:
+            srv.on_event.close()
 
 
 def _serve_resumed(args, speed) -> int:
@@ -191,7 +213,7 @@ def _serve_resumed(args, speed) -> int:
                              start_paused=args.paused, parent=args.resume, sim=sim,
                              header_extra={**start, "resume_at_s": args.at},
                              stats_dump=args.stats_dump, snapshot_every_s=args.snapshot_every,
-                             security=args.security),
+                             security=args.security, on_event=_terminal(args)),
         lambda srv: f"udoftt serve: resumed {args.resume} at t = {sim.t_s:g} s (frame "
                     f"{sim.frame}, epoch {sim.epoch}) as sim id {srv.sim_id} on "
                     f"{', '.join(public_endpoints(listen))}; session "
@@ -220,7 +242,7 @@ def serve_boost(args, speed) -> int:
                              record=not args.no_record, start_paused=args.paused, sim=sim,
                              stats_dump=args.stats_dump, snapshot_every_s=args.snapshot_every,
                              header_extra={"vehicle": schema.VEHICLE_BOOST},
-                             security=args.security),
+                             security=args.security, on_event=_terminal(args)),
         lambda srv: f"udoftt serve: {face.name} ({face.title}) as sim id {srv.sim_id} on "
                     f"{', '.join(public_endpoints(listen))}, {srv.rate_hz:g} Hz, speed "
                     f"{srv._speed_value()}; session {srv.session_path or '(not recorded)'}"
@@ -266,8 +288,10 @@ def router(args) -> int:
         z = open_session(listen, connect, mode="router", security=sec)
     except BusError as e:
         raise UserError(f"zenoh: {e}", e.code) from None
-    to = (f"connected to {', '.join(public_endpoints(connect))}" if connect else
-          "waiting for servers to connect")
+    # Zenoh connects in the background: nothing may be listening there yet, so say what is
+    # being tried, not that it worked
+    to = (f"connecting to {', '.join(public_endpoints(connect))} (retried until a server is "
+          "there)" if connect else "waiting for servers to connect")
     print(f"udoftt router: listening on {', '.join(public_endpoints(listen))}, {to}"
           f"{describe_security(sec)}", flush=True)
     try:
@@ -278,6 +302,11 @@ def router(args) -> int:
     finally:
         z.close()
     return 0
+
+
+def _n(k: int, word: str) -> str:
+    from sim_server.cli.replay_cmd import _n as plural
+    return plural(k, word)
 
 
 def _describe(path: str) -> list[str]:
@@ -300,7 +329,7 @@ def _describe(path: str) -> list[str]:
         t = s.trailer
         e = t.get("end_state", {})
         lines.append(f"  trailer: {t.get('frames')} frames, epoch {t.get('epoch')}, end {t.get('end_reason') or 'not ended'}, "
-                     f"{t.get('commands')} commands, {t.get('events')} events, overruns {t.get('overruns_total', 0)}")
+                     f"{_n(t.get('commands') or 0, 'command')}, {_n(t.get('events') or 0, 'event')}, overruns {t.get('overruns_total', 0)}")
         if e:
             lines.append(f"  end state: t {e.get('t_s', 0):.2f} s, h {e.get('alt_ft', 0):,.0f} ft, "
                          f"V {e.get('v_rel_ft_s', 0):,.0f} ft/s, lat {e.get('lat_deg', 0):.2f}, lon {e.get('lon_deg', 0):.2f}")
@@ -329,7 +358,9 @@ def sessions(args) -> int:
                     try:
                         print("\n".join(_describe(os.path.join(args.path, name))))
                     except SessionError as e:
-                        print(f"{os.path.join(args.path, name)}: {e}")
+                        path = os.path.join(args.path, name)
+                        msg = str(e)      # SessionError messages already name their file
+                        print(msg if msg.startswith(path) else f"{path}: {msg}")
     except SessionError as e:
         raise UserError(str(e)) from None
     return 0

@@ -277,6 +277,13 @@ def _unknown_name(name: str) -> ScenarioError:
     )
 
 
+
+def _not_a_file(path: Path) -> str:
+    """Why a scenario path cannot be read: a folder is not "missing"."""
+    if path.is_dir():
+        return "is a folder, not a scenario file (give a .toml file or a shipped name)"
+    return "no such scenario file"
+
 def resolve_scenario_path(name_or_path: str | os.PathLike) -> Path:
     """The file a scenario argument means.
 
@@ -287,7 +294,7 @@ def resolve_scenario_path(name_or_path: str | os.PathLike) -> Path:
     if isinstance(name_or_path, os.PathLike):
         path = Path(name_or_path)
         if not path.is_file():
-            raise ScenarioError(str(name_or_path), "", "no such scenario file")
+            raise ScenarioError(str(name_or_path), "", _not_a_file(path))
         return path
     if not isinstance(name_or_path, str) or not name_or_path.strip():
         raise ScenarioError(str(name_or_path), "", "expected a scenario name or a path")
@@ -295,7 +302,7 @@ def resolve_scenario_path(name_or_path: str | os.PathLike) -> Path:
     if _is_path(value):
         path = Path(value).expanduser()
         if not path.is_file():
-            raise ScenarioError(value, "", "no such scenario file")
+            raise ScenarioError(value, "", _not_a_file(path))
         return path
     folder = shipped_scenarios_dir()
     if folder is not None:

@@ -65,8 +65,10 @@ class Server:
                  exit_at_end: bool = False, record: bool = True, parent: str | None = None,
                  start_paused: bool = False, log=print, stats_dump: str | None = None,
                  sim: Core | None = None, header_extra: dict | None = None,
-                 snapshot_every_s: float | None = archive.DEFAULT_EVERY_S, security=None):
+                 snapshot_every_s: float | None = archive.DEFAULT_EVERY_S, security=None,
+                 on_event=None):
         self.scenario = scenario
+        self.on_event = on_event        # called with each event message (serve's terminal)
         self.doc = doc
         self.sim: Core = sim if sim is not None else Simulation(scenario)
         self.sim_id = sim_id or scenario.name
@@ -374,6 +376,8 @@ class Server:
         self.pub_events.put(msgpack.packb(msg, use_bin_type=True))
         if self.writer is not None:
             self.writer.write({"type": "event", "server": True, **msg})
+        if self.on_event is not None:
+            self.on_event(msg)
 
     def _publish_core_events(self) -> None:
         events = self.sim.events
@@ -384,6 +388,8 @@ class Server:
             msg = {"v": schema.SCHEMA_VERSION, "epoch": self.sim.epoch, **_plain(e.to_record())}
             self.pub_events.put(msgpack.packb(msg, use_bin_type=True))
             self._events_sent += 1
+            if self.on_event is not None:
+                self.on_event(msg)
 
     def _check_limits(self, out: dict) -> None:
         if not self._glider_limits:
@@ -479,6 +485,10 @@ class Server:
     def _do_control(self, ctl) -> dict:
         sim = self.sim
         ok = {"v": schema.SCHEMA_VERSION, "ok": True, "op": ctl.op}
+        if ctl.op in ("pause", "resume", "step") and self.run_state == "ended":
+            # nothing is flying: an "ok" would say something happened
+            return {**ok, "ok": False, "reason": f"{ctl.op}: the run has ended (reset or "
+                    "restore a snapshot to fly again)"}
         if ctl.op == "pause":
             if self.run_state == "running":
                 self.run_state = "paused"
