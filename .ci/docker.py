@@ -14,7 +14,8 @@ but buildah with chroot isolation builds and runs images as root. So:
    events, every golden session in tests/sessions replays exactly, the scenarios come from the
    installed package, and each of the README's `docker run` lines is started in a network
    namespace of its own and must answer `status` on the container's loopback with a listener on
-   every port it publishes.
+   every port it publishes, and publish on the host's loopback only (safe defaults: only a
+   Zenoh port listening with TLS may be published further).
 
 Prints one line per step with its time; exits 1 when the image is broken.
 """
@@ -132,6 +133,18 @@ def listen_endpoints(command: list[str]) -> list[str]:
     return [command[i + 1] if a == "--listen" else a.split("=", 1)[1]
             for i, a in enumerate(command)
             if (a == "--listen" and i + 1 < len(command)) or a.startswith("--listen=")]
+
+
+def loopback_only(publish: dict) -> bool:
+    return publish["host_ip"] in ("127.0.0.1", "::1", "localhost")
+
+
+def unsafe_publishes(run: dict, command: list[str]) -> list[dict]:
+    """The `-p` of a README run line that reach beyond the host's loopback without TLS: only a
+    Zenoh port the command listens on with tls/ (TLS and authentication) may; rerun's gRPC and
+    web viewer ports are plain, so they never may."""
+    tls_ports = {int(v.rsplit(":", 1)[1]) for v in listen_endpoints(command) if v.startswith("tls/")}
+    return [p for p in run["publish"] if not loopback_only(p) and p["container_port"] not in tls_ports]
 
 
 def zenoh_endpoint(command: list[str]) -> str | None:
@@ -353,6 +366,9 @@ def check_image(image: str, runs: list[dict], containers: list[str]) -> list[str
 
     for run in runs:
         command = run["command"] or config.get("Cmd") or []
+        unsafe = unsafe_publishes(run, command)
+        c.check(f"README `{run['line']}` publishes on the host's loopback only (or a TLS port)",
+                not unsafe, f"published beyond loopback: {unsafe}")
         ep = zenoh_endpoint(command)
         ctr = sh(["buildah", "from", image]).stdout.strip()
         containers.append(ctr)

@@ -90,6 +90,7 @@ def test_readme_docker_block_is_what_ci_runs():
     assert any(r["command"][:2] == ["udoftt", "serve"] for r in runs)   # the server only
     for r in runs:
         assert r["publish"], r["line"]
+        assert not ci.unsafe_publishes(r, r["command"]), r["line"]      # safe by default
         assert not r["command"] or r["command"][0] == "udoftt", r["line"]
 
 
@@ -100,6 +101,12 @@ def test_ci_docker_parsers():
     assert ci.parse_publish("9090:9090/tcp")["host_ip"] == ""
     assert ci.parse_publish("[::1]:80:8080") == {"host_ip": "::1", "host_port": "80",
                                                  "container_port": 8080}
+    assert ci.loopback_only(ci.parse_publish("127.0.0.1:7447:7447"))
+    assert not ci.loopback_only(ci.parse_publish("7447:7447"))
+    wide = ci.parse_run(["docker", "run", "-p", "7447:7447", "-p", "9090:9090", "img"])
+    assert [p["container_port"] for p in ci.unsafe_publishes(wide, ["udoftt", "demo"])] == [7447, 9090]
+    tls = ["udoftt", "demo", "--listen", "tls/0.0.0.0:7447"]
+    assert [p["container_port"] for p in ci.unsafe_publishes(wide, tls)] == [9090]
     r = ci.parse_run(["docker", "run", "--rm", "-p", "7447:7447", "img", "udoftt", "serve", "case3",
                       "--listen", "tcp/0.0.0.0:7447"])
     assert r["image"] == "img" and r["command"][:2] == ["udoftt", "serve"]
