@@ -56,6 +56,6 @@ RUN udoftt run case1 --dt 1 > /dev/null
 # Zenoh, rerun gRPC, rerun web viewer
 EXPOSE 7447 9876 9090
 # --insecure: udoftt refuses to listen beyond loopback without TLS and authentication; inside
-# the container 0.0.0.0 is the only way to reach the published port, and the run lines above
+# the container 0.0.0.0 is the only way to reach the published port, and the README's run lines
 # publish it on the host's loopback only
 CMD ["udoftt", "demo", "--listen", "tcp/0.0.0.0:7447", "--web-bind", "0.0.0.0", "--insecure"]
