@@ -23,7 +23,7 @@ from sim_server.session.writer import _plain
 from sim_server.simulation import Simulation
 
 # recorded per-frame fields that describe the driver, not the flight
-_SKIP = set(NOT_COMPARED) | {"type", "run_state", "server", "v", "sim_id", "scenario"}
+_SKIP = set(NOT_COMPARED) | {"type", "run_state", "server"}
 
 
 @dataclass

@@ -16,12 +16,13 @@ from sim_server.commands import PendingCommand
 from sim_server.plain import plain
 from sim_server.replay import refly_until, verify
 from sim_server.scenario.loader import load_scenario, resolved_document
+from sim_server.session.format import NOT_COMPARED
 from sim_server.session.reader import read_session
 from sim_server.session.writer import SessionWriter
 from sim_server.simulation import Simulation
 
 DEG = math.pi / 180.0
-SKIP = {"type", "run_state", "wall_time_s", "speed", "every", "last_command"}
+SKIP = set(NOT_COMPARED) | {"type", "run_state", "last_command"}
 
 
 def _record_case2(path, every_s=10.0):
@@ -121,14 +122,15 @@ def test_live_archive_with_instructor_snapshot_restore_and_reset_replays_and_rew
                         "--snapshot-every", "1", "--set", 'stop.time="60 s"', sim_id="arch")
     assert srv.command(id="ahead", origin="pilot", kind="bank", op="set", value_deg=30.0,
                        at_sim_time_s=25.0)["frame"] == 2500
-    srv.control("step", n=1050)
+    step = lambda n: srv.get("control", {"v": 1, "op": "step", "n": n}, timeout=60)[0]  # noqa: E731
+    assert step(1050)["frame"] == 1050
     sid = srv.control("snapshot")["snapshot_id"]
-    srv.control("step", n=1200)
+    assert step(1200)["frame"] == 2250
     assert srv.command(id="now", origin="instructor", kind="alpha", op="set",
                        value_deg=17.0)["frame"] == 2250
-    srv.control("step", n=500)
+    assert step(500)["frame"] == 2750
     assert srv.control("restore", snapshot_id=sid)["epoch"] == 1
-    srv.control("step", n=2000)                # the bank at 25 s again, in epoch 1
+    assert step(2000)["frame"] == 3050         # the bank at 25 s again, in epoch 1
     srv.control("speed", value="max")
     srv.control("resume")
     srv.proc.wait(60)

@@ -11,6 +11,7 @@ import pytest
 
 from conftest import REPO, udoftt
 from server_harness import Collector, ServerProcess
+from sim_server.session.format import NOT_COMPARED
 from sim_server.session.reader import read_session
 
 GOLDEN = sorted(glob.glob(os.path.join(REPO, "tests", "sessions", "*.msgpack")))
@@ -110,7 +111,7 @@ def test_rewind_reproduces_the_original_from_t(tmp_path):
     child.proc.wait(60)
     s_child = read_session(str(child.session_files()[0]))
     assert s_child.header["parent"] == str(parent)
-    skip = {"type", "run_state", "wall_time_s", "speed", "every", "last_command"}
+    skip = set(NOT_COMPARED) | {"type", "run_state", "last_command"}
     a = {r["frame"]: {k: v for k, v in r.items() if k not in skip} for r in read_session(str(parent)).of_type("state")}
     b = {r["frame"]: {k: v for k, v in r.items() if k not in skip} for r in s_child.of_type("state")}
     common = sorted(set(a) & set(b))

@@ -10,6 +10,7 @@ import pytest
 
 from conftest import REPO, udoftt
 from server_harness import ServerProcess
+from sim_server.session.format import NOT_COMPARED
 from sim_server.session.reader import read_session
 
 GOLDEN = os.path.join(REPO, "tests", "sessions", "boost_takeover.msgpack")
@@ -86,7 +87,7 @@ def test_rewound_boost_reproduces_the_original_and_replays_alone(tmp_path):
     s_child = read_session(path)
     # the boost's state is a flat record: the child starts from it (no re-flight of the parent)
     assert s_child.header["parent"] == GOLDEN and s_child.header["start_snapshot"]["core"] == "boost"
-    skip = {"type", "run_state", "wall_time_s", "speed", "every", "last_command"}
+    skip = set(NOT_COMPARED) | {"type", "run_state", "last_command"}
     a = {r["frame"]: {k: v for k, v in r.items() if k not in skip}
          for r in read_session(GOLDEN).of_type("state")}
     b = {r["frame"]: {k: v for k, v in r.items() if k not in skip} for r in s_child.of_type("state")}

@@ -13,8 +13,9 @@ from __future__ import annotations
 FORMAT_VERSION = 2
 READABLE_VERSIONS = (1, 2)
 RECORD_TYPES = ("header", "command", "control", "state", "event", "snapshot", "trailer")
-# Fields that differ between two flights of the same inputs by design: not compared on replay.
-NOT_COMPARED = ("wall_time_s", "speed", "stats", "every")
+# Fields that differ between two flights of the same inputs by design: not compared on replay
+# (a served state record is the Zenoh frame, so it also names its server: v, sim_id, scenario).
+NOT_COMPARED = ("wall_time_s", "speed", "stats", "every", "v", "sim_id", "scenario")
 
 
 class SessionError(Exception):
