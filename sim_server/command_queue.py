@@ -24,6 +24,11 @@ class CommandQueue:
         """Queue a command for the first frame at or after sim time t_s."""
         return self.schedule_command(self.frame_at_or_after(t_s), command)
 
+    def horizon_frame(self) -> int:
+        """The last frame the scenario can reach (its stop time or safety net): a session
+        record beyond it is a bad file, not a flight to fly."""
+        return self.frame_at_or_after(self.end_time_s())
+
     def _apply_due(self) -> None:
         """At a frame boundary: every command due, in the order scheduled, then the core's
         own boundary work (`_after_due`)."""

@@ -118,7 +118,7 @@ class Refly:
             return
         start = session.header.get("start_snapshot")
         if start is not None:          # a rewound session starts from its parent's state
-            self.sim.restore(start, new_epoch=False)
+            self._restore(start, "the header's start_snapshot")
         prefix = session.header.get("start_replay")
         if prefix is not None:         # ... or (a version-1 boost) re-flies its parent's commands
             self._replay_prefix(prefix)
@@ -127,7 +127,7 @@ class Refly:
         """Continue from archive record i. It is in the recording's last epoch (the only
         one a rewind or `--from` starts in), so no later record restores an instructor's
         snapshot taken before it."""
-        self.sim.restore(self.session.records[i]["state"], new_epoch=False)
+        self._restore(self.session.records[i]["state"], f"archive record {i + 1}")
         self.snapshots.clear()
         self.first_record = i + 1
 
@@ -145,13 +145,35 @@ class Refly:
                                f"{self.sim.frame})")
         self.snapshots.clear()        # the parent's snapshots are not this session's
 
+    # the most frames one record may ask to re-fly past the one before it (verify sets the
+    # header's state_every_frames: a recorder writes a state at least that often)
+    max_jump: int | None = None
+
+    def _restore(self, snap, what: str) -> None:
+        """A snapshot from the file into the core: a crafted one is a bad file (exit 2)."""
+        try:
+            self.sim.restore(snap, new_epoch=False)
+        except Exception as e:        # noqa: BLE001 - any shape a crafted file can give
+            raise SessionError(f"{self.session.path}: {what}: not a snapshot of this core "
+                               f"({type(e).__name__}: {str(e)[:60]})") from None
+
     def advance_to(self, epoch: int, frame: int, ended: bool = False) -> bool:
         """Step to (epoch, frame). `ended`: the recording says the flight ended at that frame;
         a boost's cut-off test runs at the start of a step, so the server's last step_frame
-        ended the flight without advancing the frame: do the same."""
+        ended the flight without advancing the frame: do the same. A frame beyond the
+        scenario's end, or farther ahead than `max_jump`, is a bad file: refused, not flown."""
         sim = self.sim
         if epoch != sim.epoch:
             return False
+        if frame > sim.frame:
+            horizon = sim.horizon_frame()
+            if frame > horizon:
+                raise SessionError(f"{self.session.path}: a record at frame {frame} is beyond "
+                                   f"the scenario's end (frame {horizon})")
+            if self.max_jump is not None and frame - sim.frame > self.max_jump:
+                raise SessionError(f"{self.session.path}: a record at frame {frame} is "
+                                   f"{frame - sim.frame} frames after the one before it; the "
+                                   f"header records a state every {self.max_jump} frames")
         while sim.frame < frame:
             if not sim.step_frame():
                 break
@@ -230,6 +252,7 @@ def verify(session: Session, tolerance: float = 0.0, overrides=(), progress=None
     with `from_t_s`, start at the nearest archive record at or before that sim time of the
     last epoch (a version-1 file has none: it re-flies from 0)."""
     r = Refly(session, overrides)
+    r.max_jump = session.header["state_every_frames"]
     sim = r.sim
     if from_t_s is not None and not overrides:
         i = archive.start_index(session.records, _last_epoch(session, sim.epoch),

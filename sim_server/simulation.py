@@ -179,6 +179,11 @@ class Simulation(CommandQueue):
         self._apply_due()                  # commands due at frame 0 are in force from frame 0
 
     # ----- time ----------------------------------------------------------------------------
+    def end_time_s(self) -> float:
+        """The scenario's last sim time: its stop time, else its safety net."""
+        stop = self.scenario.stop
+        return stop.max_time_s if stop.time_s is None else min(stop.time_s, stop.max_time_s)
+
     @property
     def t_s(self) -> float:
         return self.grid.time(self.step_index)

@@ -84,6 +84,9 @@ class BoostSimulation(CommandQueue):
         x, y, z = self.flight.y[0:3]
         return math.sqrt(x * x + y * y + z * z) - ellipsoid_radius(x, y, z)
 
+    def end_time_s(self):
+        return self.scenario.max_time_s
+
     def frame_at_or_after(self, t_s):
         k = math.ceil(t_s / self.scenario.dt - 1e-9)
         return -(-k // self.steps_per_frame)

@@ -66,12 +66,17 @@ def run(args) -> int:
             raise UserError(f"{args.file}: recorded scenario: {e}") from None
         except SessionError as e:
             raise UserError(str(e)) from None
+        except Exception as e:      # noqa: BLE001 - exit 1 means "differs", never "crashed"
+            raise UserError(f"{args.file}: unexpected error while re-flying: "
+                            f"{type(e).__name__}: {str(e)[:120]} (please report it)", 3) from None
         if tty:
             print("\r" + " " * 40 + "\r", end="", file=sys.stderr)
         if res.mismatch is not None:
             for line in describe_mismatch(res, args.file):
                 print(line)
             return 1
+        if res.frames_compared == 0:
+            raise UserError(f"{args.file}: no state frame to compare: nothing was verified")
         mode = "exactly" if args.tolerance == 0.0 else f"within {args.tolerance:g}"
         start = f" from t = {res.start_t_s:g} s" if res.start_t_s > 0.0 else ""
         print(f"{args.file}: {res.frames_compared} state frames re-flown{start} {mode} "

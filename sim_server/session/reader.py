@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import msgpack
 
-from sim_server.session.format import READABLE_VERSIONS, SessionError
+from sim_server.session.format import READABLE_VERSIONS, SessionError, check_record
 
 
 @dataclass
@@ -65,10 +65,12 @@ def read_session(path: str, states: bool = True) -> Session:
     if not isinstance(head, dict) or head.get("type") != "header":
         raise SessionError(f"{path}: not a udoftt session file (first record is not a header)")
     ver = head.get("format_version")
-    if ver not in READABLE_VERSIONS:
+    if isinstance(ver, bool) or not isinstance(ver, int) or ver not in READABLE_VERSIONS:
         raise SessionError(f"{path}: session format version {ver!r}; this build reads "
                            f"version{'s' if len(READABLE_VERSIONS) > 1 else ''} "
                            f"{', '.join(map(str, READABLE_VERSIONS))}")
-    body = [r for r in recs[1:] if isinstance(r, dict)]
+    for i, r in enumerate(recs):       # typed: a crafted file is refused here, in one line
+        check_record(r, i, path)
+    body = recs[1:]
     trailer = body[-1] if body and body[-1].get("type") == "trailer" else None
     return Session(path, head, body, trailer, size - good_end)
