@@ -17,6 +17,16 @@ from sim_server.event_text import SlipSummary, describe_event
 TICK_S = 0.02
 
 
+@dataclass
+class Options:
+    script: object = None           # sim_server.script.Script
+    resume: bool = False
+    keyboard: str | None = None     # None | "window" | "terminal"
+    mapping: object = None          # operator_console.mapping.Mapping
+    increments: Increments = Increments()
+    exit_at_end: bool | None = None  # default: scripted-only consoles exit at the end
+
+
 class Console:
     """One console on one server link. `tick()` does one round; `run()` loops."""
 
