@@ -344,3 +344,27 @@ def test_interrupted_campaign_resumes_without_redoing_runs(tmp_path):
         fresh = fly_run("case1", recs[i]["set"], i)
         assert {k: v for k, v in recs[i].items() if k not in ("values", "set")} == \
             json.loads(json.dumps(fresh))
+
+
+def test_shipped_dispersions_draw_from_seed_and_index_only():
+    """Run i's draw is SeedSequence(seed).spawn(n)[i]'s, whatever else is drawn; the
+    correlation of the normal scores is the file's."""
+    import numpy as np
+
+    from sim_server.montecarlo.dispersions import load_dispersions
+
+    d = load_dispersions(os.path.join(REPO, "scenarios", "dispersions", "case3.toml"), "case3")
+    assert [x.key for x in d.items] == ["initial.flight_path_angle", "initial.speed",
+                                        "initial.heading", "vehicle.wing_loading",
+                                        "commands[0].at"]
+    child = np.random.SeedSequence(11).spawn(40)[37]
+    z = np.random.default_rng(child).standard_normal(5)
+    assert d.draw(11, 37)[0] == -1.0 + 0.02 * z[0]                # first: no correlation term
+    assert d.draw(11, 37) == d.draw(11, 37) != d.draw(11, 36)
+    draws = np.array([d.draw(5, i) for i in range(2000)])
+    for k, lo, hi in ((2, 120 - 0.1, 120 + 0.1), (3, 22.6, 24.6)):   # uniform, truncated
+        assert lo <= draws[:, k].min() and draws[:, k].max() <= hi
+    r = np.corrcoef(draws[:, 0], draws[:, 1])[0, 1]
+    assert abs(r - 0.3) < 0.06, r                                 # 3 sigma of 2,000 pairs
+    items = d.set_items(d.draw(11, 37))
+    assert items[0] == f'initial.flight_path_angle="{d.draw(11, 37)[0]!r} deg"'
