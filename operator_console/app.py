@@ -27,16 +27,6 @@ class Options:
     exit_at_end: bool | None = None  # default: scripted-only consoles exit at the end
 
 
-@dataclass
-class Options:
-    script: object = None           # sim_server.script.Script
-    resume: bool = False
-    keyboard: str | None = None     # None | "window" | "terminal"
-    mapping: object = None          # operator_console.mapping.Mapping
-    increments: Increments = Increments()
-    exit_at_end: bool | None = None  # default: scripted-only consoles exit at the end
-
-
 class Console:
     """One console on one server link. `tick()` does one round; `run()` loops."""
 
