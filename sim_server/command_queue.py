@@ -33,7 +33,7 @@ class CommandQueue:
 
     def horizon_frame(self) -> int:
         """The last frame the scenario can reach (its stop time or safety net): a command
-        scheduled beyond it would wait for ever."""
+        scheduled beyond it would wait for ever, and a session record beyond it is a bad file."""
         return self.frame_at_or_after(self.end_time_s())
 
     def pending_by_origin(self) -> collections.Counter:
