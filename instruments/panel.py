@@ -289,6 +289,7 @@ def run_live(source, sinks, *, predict_every_s: float | None, tick_hz: float = 2
     panel.log_static()
     stop = StopFlag()
     period = 1.0 / tick_hz
+    log("panel: drawing")          # set up: from here it drains what it hears tick_hz a second
     t_start = time.monotonic()
     nxt = t_start
     ended_at = None

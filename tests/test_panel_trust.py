@@ -33,33 +33,43 @@ def _malformed(real: dict):
 
 
 def test_panel_drops_malformed_and_forged_frames(tmp_path):
+    import zenoh
+
     srv = ServerProcess("case2", tmp_path, "--speed", "1", sim_id="watched")
     rrd = tmp_path / "live.rrd"
-    sent = {"n": 0}
+    sent = {"states": 0, "events": 0}
     try:
         real = Collector(srv.z, srv.key("state")).wait_for(lambda m: True, 10)
         forged_ok = {**real, "alt_ft": 1.0e9, "t_s": 99_999.0}      # well-formed, other session
+        f0 = srv.wait_status()["frame"]
         panel = subprocess.Popen([sys.executable, "-m", "sim_server", "panel", "--connect",
-                                  srv.endpoint, "--save", str(rrd), "--duration", "20",
+                                  srv.endpoint, "--save", str(rrd), "--duration", "12",
                                   "--no-predict"], stdout=subprocess.PIPE,
                                  stderr=subprocess.STDOUT, text=True, cwd=REPO)
 
         head = []
-        for line in panel.stdout:              # the panel is subscribed once it says so
+        for line in panel.stdout:              # forge once the panel drains what it hears
             head.append(line)
-            if "watching" in line:
+            if "panel: drawing" in line:
                 break
-        time.sleep(0.5)
 
         def forge():
+            # BLOCK: every forged frame reaches the panel, so the count of drops is exact.
+            # Half carry the forger's own source info, half none; zenoh-python cannot make a
+            # source info naming another session's zid (what it cannot tell: docs/panel.md)
+            block = zenoh.CongestionControl.BLOCK
+            pub = srv.z.declare_publisher(srv.key("state"), congestion_control=block)
+            ev = srv.z.declare_publisher(srv.key("events"), congestion_control=block)
             msgs = list(_malformed(real)) + [msgpack.packb(forged_ok)]
-            pub = srv.z.declare_publisher(srv.key("state"))
-            ev = srv.z.declare_publisher(srv.key("events"))
             for i in range(200):               # 50 a second for 4 s, bounded
-                pub.put(msgs[i % len(msgs)])
+                if i % 2:
+                    pub.put(msgs[i % len(msgs)], source_info=zenoh.SourceInfo(pub.id, i))
+                else:
+                    pub.put(msgs[i % len(msgs)])
+                sent["states"] += 1
                 if i % 10 == 0:
                     ev.put(msgpack.packb({"v": 1, "kind": ["end"], "t_s": "x"}))
-                sent["n"] += 1
+                    sent["events"] += 1
                 time.sleep(0.02)
 
         t = threading.Thread(target=forge)
@@ -67,16 +77,21 @@ def test_panel_drops_malformed_and_forged_frames(tmp_path):
         out, _ = panel.communicate(timeout=90)
         out = "".join(head) + out
         t.join()
+        f1 = srv.wait_status()["frame"]
     finally:
         srv.stop()
     assert panel.returncode == 0, out
     assert "Traceback" not in out
-    m = re.search(r"dropped (\d+) frames", out)
+    m = re.search(r"dropped (\d+) frames \((.*)\)", out)
     assert m, out
-    # every forged state frame (no source info from the forger's session) and event: counted
-    assert int(m.group(1)) == sent["n"] + sent["n"] // 10, out
+    # a sample is either drawn or dropped and counted: every forged one counted means none drawn
+    assert int(m.group(1)) == sent["states"] + sent["events"], out
+    reasons = m.group(2)
+    assert f"no source info: {sent['states'] // 2 + sent['events']}" in reasons, out
+    assert f"another zenoh session: {sent['states'] // 2}" in reasons, out
     st = re.search(r"panel: (\d+) states", out)
-    assert st and 0 < int(st.group(1)) <= 20 * 100 + 100, out  # the server's frames only
+    # the server's frames only: no more than it stepped while the panel ran
+    assert st and 0 < int(st.group(1)) <= f1 - f0 + 1, (f0, f1, out)
 
 
 def test_panel_never_opens_the_status_session_file(tmp_path):
