@@ -198,8 +198,9 @@ def connect(endpoint: str | None, sim_id: str | None, origin: str, wait_s: float
     try:
         z = client_session(endpoint, security=security, wait_s=wait_s)
     except BusError as e:
-        if e.code == 2:
-            raise ConsoleError(f"--connect {endpoint}: {e}", 2) from None
+        if e.code == 2:                 # bad input: the message names the option or not
+            msg = str(e) if str(e).startswith("--") else f"--connect {endpoint}: {e}"
+            raise ConsoleError(msg, 2) from None
         raise ConsoleError(f"zenoh: {e}", 3) from None
     identity = security.identity if security is not None else None
     try:

@@ -13,6 +13,10 @@ def display_available() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
+class PygameMissing(ImportError):
+    """pygame is an optional extra: only the keyboard window and the joystick need it."""
+
+
 def import_pygame(headless: bool | None = None):
     """Import pygame with the console's SDL settings (they must be set before the import)."""
     if headless is None:
@@ -22,7 +26,12 @@ def import_pygame(headless: bool | None = None):
     os.environ.setdefault("SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS", "1")
     if headless:
         os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
-    import pygame
+    try:
+        import pygame
+    except ImportError:
+        raise PygameMissing("the keyboard window and the joystick need pygame, which is not "
+                            "installed: pip install 'udoftt[console]' (scripts and the "
+                            "terminal keyboard work without it)") from None
 
     if not pygame.display.get_init():
         pygame.display.init()          # the event queue lives in the video subsystem

@@ -57,11 +57,36 @@ def _bad_input(msg: str) -> BusError:
     return e
 
 
+# Zenoh's own endpoint errors name neither the option nor the value ("invalid port value",
+# at open time, as a runtime failure): the locators users type are checked here first.
+_IP_PROTOCOLS = ("tcp", "udp", "tls", "quic", "ws")
+
+
+def check_endpoint(endpoint: str, option: str) -> None:
+    """`proto/host:port[#options]` as Zenoh takes it; BusError (exit 2) names the option."""
+    locator = str(endpoint).split("#", 1)[0]
+    proto, sep, address = locator.partition("/")
+    if not sep or not proto or not address:
+        raise _bad_input(f"{option} {endpoint}: expected PROTOCOL/HOST:PORT, e.g. tcp/127.0.0.1:7447")
+    if proto not in _IP_PROTOCOLS:
+        return                                  # unix sockets, serial ...: Zenoh's to judge
+    host, colon, port = address.rpartition(":")
+    if not colon or not host or (host.startswith("[") != host.endswith("]")):
+        raise _bad_input(f"{option} {endpoint}: expected {proto}/HOST:PORT (IPv6 in brackets)")
+    if not port.isdigit() or not 0 <= int(port) <= 65535:
+        raise _bad_input(f"{option} {endpoint}: the port must be a number 0-65535, got {port!r}")
+
+
 def zenoh_config(listen=(), connect=(), mode: str = "peer", lease_ms: int | None = None,
                  security=None):
     """The session's zenoh.Config: the closed defaults, then `security` (a BusSecurity), then
     the user's file, each inserted leaf by leaf."""
     import zenoh
+
+    for ep in listen:
+        check_endpoint(ep, "--listen")
+    for ep in connect:
+        check_endpoint(ep, "--connect")
 
     cfg = {
         "mode": mode,

@@ -6,15 +6,20 @@ drive the same cores frame by frame in their own loops.
 from __future__ import annotations
 
 import csv
+import math
 
 from sim_server.core import Core
 
 
+PROGRESS_EVERY_S = 10.0      # sim seconds between progress calls (each a cheap look at t_s)
+
+
 def fly(sim: Core, *, script=None, recorder=None, sample=None, every_s: float = 1.0,
-        warn=None) -> None:
+        warn=None, progress=None) -> None:
     """Fly `sim` to its end. `script`: a parsed sim_server.script.Script; `recorder`: a
     SessionWriter (closed at the end); `sample(sim)`: called at the start, at the first frame
-    of every `every_s` of sim time and at the end."""
+    of every `every_s` of sim time and at the end; `progress(sim)`: called every
+    PROGRESS_EVERY_S of sim time (it only reads the core: the frames flown are the same)."""
     feeder = None
     if script is not None:
         from sim_server.script import FastTimeScript
@@ -22,13 +27,15 @@ def fly(sim: Core, *, script=None, recorder=None, sample=None, every_s: float = 
         feeder.at_boundary()
     if sample is not None:
         sample(sim)
-    next_t = every_s
+    next_t = every_s if sample is not None else math.inf
+    next_p = PROGRESS_EVERY_S if progress is not None else math.inf
     # with nothing to do between samples, a core that can (the compiled kernel) steps the
     # frames in between in one call: the same frames, the same bits
     batch = feeder is None and recorder is None and hasattr(sim, "step_frames")
     while True:
         if batch:
-            n = 1 << 30 if sample is None else max(1, sim.frame_at_or_after(next_t) - sim.frame)
+            stop_t = min(next_t, next_p)
+            n = 1 << 30 if stop_t == math.inf else max(1, sim.frame_at_or_after(stop_t) - sim.frame)
             sim.step_frames(n)
             if sim.ended:
                 break
@@ -42,6 +49,10 @@ def fly(sim: Core, *, script=None, recorder=None, sample=None, every_s: float = 
             sample(sim)
             while next_t <= sim.t_s + 1e-9:
                 next_t += every_s
+        if progress is not None and sim.t_s >= next_p - 1e-9:
+            progress(sim)
+            while next_p <= sim.t_s + 1e-9:
+                next_p += PROGRESS_EVERY_S
     if recorder is not None:
         recorder.after_frame(sim)
         recorder.close(sim)

@@ -147,3 +147,69 @@ def test_joystick_default_without_a_joystick_says_so():
         assert len(shown.lines) == 1 and "none connected" in shown.lines[0]
     finally:
         pygame.quit()
+
+
+def test_a_bad_endpoint_names_its_option_and_is_bad_input():
+    # Zenoh alone says "invalid port value" at open time, as a runtime failure (exit 3)
+    p = udoftt("serve", "case3", "--listen", "tcp/127.0.0.1:99999", "--sessions-dir", "/nonexistent")
+    assert p.returncode == 2
+    line = _one_line(p)
+    assert "--listen tcp/127.0.0.1:99999" in line and "0-65535" in line
+    p = udoftt("console", "--connect", "tcp/127.0.0.1:abc", "--script",
+               "scenarios/scripts/case3.script")
+    assert p.returncode == 2
+    line = _one_line(p)
+    assert line.count("--connect") == 1 and "'abc'" in line
+    p = udoftt("router", "--listen", "tcp127.0.0.1:7448")
+    assert p.returncode == 2 and "PROTOCOL/HOST:PORT" in _one_line(p)
+
+
+def test_run_says_where_it_wrote_out(tmp_path):
+    csv_path, session = tmp_path / "c1.csv", tmp_path / "c1.msgpack"
+    p = udoftt("run", "case1", "--dt", "1", "--out", str(csv_path))
+    assert p.returncode == 0 and csv_path.exists()
+    rows = len(csv_path.read_text().splitlines()) - 1
+    assert f"wrote {csv_path}: {rows:,} rows" in p.stderr
+    p = udoftt("run", "case1", "--dt", "1", "--out", str(session))
+    assert p.returncode == 0 and f"wrote {session}: a session of" in p.stderr
+
+
+def test_run_shows_progress_on_a_terminal_and_the_same_flight():
+    import pty
+    import subprocess
+    import sys
+
+    from conftest import REPO
+    master, slave = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-m", "sim_server", "run", "case2", "--dt", "0.1",
+                             "--kernel", "python"], cwd=REPO, stdout=subprocess.PIPE,
+                            stderr=slave, text=True)
+    os.close(slave)
+    shown = b""
+    while True:
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:                               # the child closed the terminal
+            break
+        if not chunk:
+            break
+        shown += chunk
+    out, _ = proc.communicate(timeout=600)
+    os.close(master)
+    assert proc.returncode == 0
+    assert b"case2: t " in shown and b"x real time" in shown, shown[-400:]
+    assert shown.endswith(b"\r\x1b[K")                # the line is cleared at the end
+    quiet = udoftt("run", "case2", "--dt", "0.1", "--kernel", "python")   # stderr not a terminal
+    assert quiet.returncode == 0 and quiet.stderr == "" and quiet.stdout == out
+
+
+def test_the_joystick_without_pygame_is_one_line(tmp_path):
+    # pygame is the `console` extra: a package that fails to import stands in for its absence
+    fake = tmp_path / "pygame"
+    fake.mkdir()
+    (fake / "__init__.py").write_text("raise ImportError('No module named pygame')\n")
+    env = dict(os.environ, PYTHONPATH=f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
+    p = udoftt("console", "--joystick", "default", "--connect", "tcp/127.0.0.1:9",
+               "--wait", "0", env=env)
+    assert p.returncode == 3
+    assert "udoftt[console]" in _one_line(p)

@@ -99,8 +99,11 @@ def console(args) -> int:
                             "is not a terminal")
     pygame = None
     if keyboard == "window" or mapping is not None:
-        from operator_console.sdl import import_pygame
-        pygame = import_pygame(headless=keyboard != "window")
+        from operator_console.sdl import PygameMissing, import_pygame
+        try:
+            pygame = import_pygame(headless=keyboard != "window")
+        except PygameMissing as e:
+            raise UserError(str(e), 3) from None
 
     security = client_security(args)
     signal.signal(signal.SIGTERM, _terminated)     # clean up (terminal mode, Zenoh) on kill
