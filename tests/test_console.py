@@ -174,7 +174,7 @@ def test_bad_script_line_exits_2_and_sends_nothing(server_factory, tmp_path):
                        (["--bank-step", "0"], "--bank-step"),
                        (["--resume"], "--resume: only with --script"),
                        (["--joystick", str(tmp_path / "nope.toml")], "cannot read"),
-                       (["--connect", "nonsense"], "--connect nonsense: bad endpoint")]:
+                       (["--connect", "nonsense"], "--connect nonsense: expected PROTOCOL/HOST:PORT")]:
         p = udoftt("console", "--connect", srv.endpoint, *args, timeout=60)
         assert p.returncode == 2 and text in p.stderr and "Traceback" not in p.stderr, p.stderr
     # no server there: exit 3

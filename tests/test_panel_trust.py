@@ -39,7 +39,9 @@ def test_panel_drops_malformed_and_forged_frames(tmp_path):
     rrd = tmp_path / "live.rrd"
     sent = {"states": 0, "events": 0}
     try:
-        real = Collector(srv.z, srv.key("state")).wait_for(lambda m: True, 10)
+        col = Collector(srv.z, srv.key("state"))
+        real = col.wait_for(lambda m: True, 10)
+        col.sub.undeclare()                    # it would choke on the forged garbage below
         forged_ok = {**real, "alt_ft": 1.0e9, "t_s": 99_999.0}      # well-formed, other session
         f0 = srv.wait_status()["frame"]
         panel = subprocess.Popen([sys.executable, "-m", "sim_server", "panel", "--connect",
