@@ -95,7 +95,14 @@ def test_demo_boost_flies_the_takeover_with_the_panel(tmp_path):
                         str(free_port()), "--web-port", str(free_port()), "--out", str(out)],
                        cwd=REPO, capture_output=True, text=True, timeout=240)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
-    assert "achieved a 30,669,582 ft (-0.099 %)" in p.stdout
+    # the demo's live flight is the fast-time flight of the same script, to the printed digit
+    ran = udoftt("run", "boost01", "--script", "scenarios/scripts/boost_takeover.script")
+    achieved = [l for l in ran.stdout.splitlines() if l.startswith("achieved a ")]
+    assert ran.returncode == 0 and len(achieved) == 1, ran.stdout + ran.stderr
+    assert achieved[0] in p.stdout
+    # and it is an orbit inside the thesis's terminal box (|da/a| <= 0.3 %, Martinsen Table 3)
+    da_pct = float(achieved[0].split("(")[1].split("%")[0])
+    assert abs(da_pct) <= 0.3
     assert "applied (t 95.00 s, frame 9500): mode auto by demo-script" in p.stdout
     sessions = list((out / "sessions").glob("*.msgpack"))
     assert len(sessions) == 1 and (out / "boost01.rrd").stat().st_size > 100_000
