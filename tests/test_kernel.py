@@ -173,7 +173,8 @@ def test_missing_numba_falls_back_to_the_reference_with_one_line(tmp_path):
     out = tmp_path / "f.msgpack"
     p = udoftt("run", "case3", "--set", "stop.time=\"10 s\"", "--out", str(out), env=env)
     assert p.returncode == 0, p.stderr
-    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    # (besides run's own "wrote F: ..." line)
+    lines = [ln for ln in p.stderr.splitlines() if ln.strip() and not ln.startswith("wrote ")]
     assert lines == ["udoftt: numba is not installed; using the python reference kernel"], lines
     with open(out, "rb") as fh:
         h = next(iter(msgpack.Unpacker(fh, raw=False)))
