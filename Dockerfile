@@ -3,7 +3,7 @@
 # Inside a container the services must bind all interfaces to be reachable through the
 # published ports; outside one, udoftt binds loopback only by default. The README's run lines
 # publish the ports on the host's 127.0.0.1: the demo's bus has no TLS and no authentication
-# (docs/remote.md sets up a secured room).
+# (docs/remote-operation.md sets up a secured room).
 #
 # The base is any image with Python >= 3.11 and its venv module: by default the public
 # python:3.11-slim; CI builds this same file on a Debian bookworm base made from Debian's own

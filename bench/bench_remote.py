@@ -58,7 +58,7 @@ def one(kind, tmp, certs, seconds, n_cmds):
     srv_ep = f"tcp/127.0.0.1:{free_port()}"
     s_args = ["serve", "case3", "--no-record", "--id", "bench", "--listen", srv_ep]
     # plain: the router connects to the loopback server (README); secured: the server connects
-    # to the router as its `server` identity (docs/remote.md)
+    # to the router as its `server` identity (docs/remote-operation.md)
     r_args = ["router", "--listen", ep] + (["--connect", srv_ep] if not tls else [])
     if tls:
         s_args += ["--connect", ep]

@@ -166,7 +166,7 @@ class ServerLink:
         role = "instructor" if what == "control" else "pilot"
         who = f"user {self.origin}" if self.authenticated else "this console"
         return (f"the server is alive but did not answer: {who} may not have the {role} role "
-                "(the roles file of the server or router; docs/remote.md)")
+                "(the roles file of the server or router; docs/remote-operation.md)")
 
     def status(self) -> dict | None:
         try:

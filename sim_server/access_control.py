@@ -11,7 +11,7 @@ certificate common names (checked under mutual TLS):
     [certificates]
     panel-3 = "observer"
 
-What each role may do (docs/remote.md): an observer subscribes to and queries
+What each role may do (docs/remote-operation.md): an observer subscribes to and queries
 state, events, stats, ack, status and the liveliness tokens, and declares its own token
 `alive/client/<name>`; a pilot also sends commands on `cmd/<name>`; an instructor also sends
 controls on `control/<name>`; only the server may publish state, events, stats and acks and

@@ -5,7 +5,7 @@ listener unless asked for; a peer that only sets `connect` would otherwise liste
 port on all interfaces (docs/design.md 9.1), so `listen.endpoints` is always set explicitly.
 
 Consoles, panels and viewers open in client mode: with gossip off, a peer behind a router
-receives nothing, a client receives everything the router routes to it (docs/remote.md).
+receives nothing, a client receives everything the router routes to it (docs/remote-operation.md).
 The security settings (sim_server/bus_security.py) and a user's `--zenoh-config` file are
 inserted leaf by leaf on top of these defaults, so the project's own settings survive unless
 the file names the same leaf.

@@ -96,7 +96,7 @@ def add_config_option(p) -> None:
 def add_client_options(p, outgoing: bool = False) -> None:
     """TLS and credentials for a session that connects (a console, panel; with outgoing=True
     the credentials a server or router presents to the router it connects to)."""
-    g = p if outgoing else p.add_argument_group("security (docs/remote.md)")
+    g = p if outgoing else p.add_argument_group("security (docs/remote-operation.md)")
     if not outgoing:
         add_config_option(g)
         g.add_argument("--tls-ca", metavar="PEM", help="CA certificate to trust for tls/ endpoints")
@@ -110,7 +110,7 @@ def add_client_options(p, outgoing: bool = False) -> None:
 
 
 def add_server_options(p) -> None:
-    g = p.add_argument_group("security (docs/remote.md)")
+    g = p.add_argument_group("security (docs/remote-operation.md)")
     add_config_option(g)
     g.add_argument("--tls-cert", metavar="PEM", help="certificate for tls/ listeners")
     g.add_argument("--tls-key", metavar="PEM", help="its private key")
@@ -252,4 +252,4 @@ def check_exposure(conf) -> None:
         if missing:
             raise InsecureListen(f"--listen {ep.split('#')[0]}: listening beyond loopback needs "
                                  f"{' and '.join(missing)}; say --insecure to listen there "
-                                 "anyway (docs/remote.md)")
+                                 "anyway (docs/remote-operation.md)")

@@ -24,7 +24,7 @@ KEYS = {
                          "goes to `ack`"),
     "cmd/<name>": ("-> server", "as `cmd`, from the authenticated identity <name>: the access "
                                 "control lets an identity use only its own key, and the server "
-                                "records <name> as the origin (docs/remote.md)"),
+                                "records <name> as the origin (docs/remote-operation.md)"),
     "ack": ("server ->", "acks (ACK_FIELDS) for commands that arrived as puts"),
     "control": ("-> server", "query: CONTROL_OPS; the reply is the result"),
     "control/<name>": ("-> server", "as `control`, from the authenticated identity <name>"),

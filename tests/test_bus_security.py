@@ -185,7 +185,7 @@ def test_tls_users_end_to_end_on_loopback(tmp_path):
 
 
 def test_readme_docker_lines_publish_on_loopback_only():
-    """An unsecured image's ports are published on the host's loopback (docs/remote.md)."""
+    """An unsecured image's ports are published on the host's loopback (docs/remote-operation.md)."""
     text = open(os.path.join(REPO, "README.md"), encoding="utf-8").read()
     runs = [ln for ln in text.splitlines() if ln.startswith("docker run")]
     assert runs

@@ -51,7 +51,7 @@ def test_dockerfile():
     assert ports == {"7447", "9876", "9090"}
     cmd = by["CMD"][-1]
     assert cmd.json and cmd.value[:2] == ("udoftt", "demo")
-    # binding all interfaces in the container is a choice said out loud (docs/remote.md)
+    # binding all interfaces in the container is a choice said out loud (docs/remote-operation.md)
     if any("0.0.0.0" in v for v in cmd.value):
         assert "--insecure" in cmd.value
     user = by["USER"][-1].value[0]

@@ -1,4 +1,4 @@
-"""`udoftt certs`: a site's CA, server and client certificates and users (docs/remote.md)."""
+"""`udoftt certs`: a site's CA, server and client certificates and users (docs/remote-operation.md)."""
 from __future__ import annotations
 
 import os

@@ -1,5 +1,5 @@
 """`udoftt montecarlo SCENARIO --runs N --dispersions FILE --seed S --out DIR`: a dispersion
-campaign in fast time on a local process pool or a dask.distributed cluster (docs/montecarlo.md).
+campaign in fast time on a local process pool or a dask.distributed cluster (docs/dispersion-campaigns.md).
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""A Monte Carlo dispersion file: which scenario values vary, and how (docs/montecarlo.md).
+"""A Monte Carlo dispersion file: which scenario values vary, and how (docs/dispersion-campaigns.md).
 
 The keys are the scenario keys `--set` knows (``initial.flight_path_angle``, ``vehicle.
 wing_loading``, ``"commands[0].at"``...), each a table with a distribution:
