@@ -129,11 +129,7 @@ def serve_glider(args, speed) -> int:
     listen = args.listen or [schema.DEFAULT_ENDPOINT]
     return _open_and_serve(
         args, lambda: Server(sc, doc, sim_id=args.id, speed=speed, listen=listen,
-                             connect=args.connect, sessions_dir=args.sessions_dir,
-                             state_rate_hz=args.state_rate, exit_at_end=args.exit_at_end,
-                             record=not args.no_record, start_paused=args.paused,
-                             stats_dump=args.stats_dump, snapshot_every_s=args.snapshot_every,
-                             security=args.security, on_event=_terminal(args)),
+                             **_server_options(args)),
         lambda srv: f"udoftt serve: {sc.name} as sim id {srv.sim_id} on "
                     f"{', '.join(public_endpoints(listen))}, {srv.rate_hz:g} Hz, speed "
                     f"{srv._speed_value()}; session {srv.session_path or '(not recorded)'}"
@@ -207,13 +203,9 @@ def _serve_resumed(args, speed) -> int:
     sim_id = args.id or parent.header.get("sim_id") or scenario.name
     return _open_and_serve(
         args, lambda: Server(scenario, parent.header.get("scenario_doc"), sim_id=sim_id,
-                             speed=speed, listen=listen, connect=args.connect,
-                             sessions_dir=args.sessions_dir, state_rate_hz=args.state_rate,
-                             exit_at_end=args.exit_at_end, record=not args.no_record,
-                             start_paused=args.paused, parent=args.resume, sim=sim,
+                             speed=speed, listen=listen, parent=args.resume, sim=sim,
                              header_extra={**start, "resume_at_s": args.at},
-                             stats_dump=args.stats_dump, snapshot_every_s=args.snapshot_every,
-                             security=args.security, on_event=_terminal(args)),
+                             **_server_options(args)),
         lambda srv: f"udoftt serve: resumed {args.resume} at t = {sim.t_s:g} s (frame "
                     f"{sim.frame}, epoch {sim.epoch}) as sim id {srv.sim_id} on "
                     f"{', '.join(public_endpoints(listen))}; session "
@@ -237,12 +229,8 @@ def serve_boost(args, speed) -> int:
     listen = args.listen or [schema.DEFAULT_ENDPOINT]
     return _open_and_serve(
         args, lambda: Server(face, face.doc, sim_id=args.id, speed=speed, listen=listen,
-                             connect=args.connect, sessions_dir=args.sessions_dir,
-                             state_rate_hz=args.state_rate, exit_at_end=args.exit_at_end,
-                             record=not args.no_record, start_paused=args.paused, sim=sim,
-                             stats_dump=args.stats_dump, snapshot_every_s=args.snapshot_every,
-                             header_extra={"vehicle": schema.VEHICLE_BOOST},
-                             security=args.security, on_event=_terminal(args)),
+                             sim=sim, header_extra={"vehicle": schema.VEHICLE_BOOST},
+                             **_server_options(args)),
         lambda srv: f"udoftt serve: {face.name} ({face.title}) as sim id {srv.sim_id} on "
                     f"{', '.join(public_endpoints(listen))}, {srv.rate_hz:g} Hz, speed "
                     f"{srv._speed_value()}; session {srv.session_path or '(not recorded)'}"
@@ -365,3 +353,12 @@ def sessions(args) -> int:
     except SessionError as e:
         raise UserError(str(e)) from None
     return 0
+
+
+def _server_options(args) -> dict:
+    """The Server options every kind of `serve` takes from the command line alike."""
+    return dict(connect=args.connect, sessions_dir=args.sessions_dir,
+                state_rate_hz=args.state_rate, exit_at_end=args.exit_at_end,
+                record=not args.no_record, start_paused=args.paused, stats_dump=args.stats_dump,
+                snapshot_every_s=args.snapshot_every, security=args.security,
+                on_event=_terminal(args))
