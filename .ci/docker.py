@@ -10,7 +10,8 @@ but buildah with chroot isolation builds and runs images as root. So:
    `--build-arg BASE=<that base>` (the layer cache makes an unchanged tree a no-op); pip inside
    the build reaches the index this machine's pip uses through build secrets (its CA bundle and
    index URLs), so no host path or setting is baked into the image;
-3. inside the image, as its non-root user: `udoftt run case1 --dt 1` prints the Table 5.1
+3. inside the image, as its non-root user: every kernel loads from the cache the build filled;
+   `udoftt run case1 --dt 1` prints the Table 5.1
    events, every golden session in tests/sessions replays exactly, the scenarios come from the
    installed package, and each of the README's `docker run` lines is started in a network
    namespace of its own and must answer `status` on the container's loopback with a listener on
@@ -332,6 +333,14 @@ def check_image(image: str, runs: list[dict], containers: list[str]) -> list[str
     c.check(f"processes run as {ids[1] if len(ids) > 1 else '?'} (uid {ids[0] if ids else '?'})",
             r.returncode == 0 and len(ids) == 2 and ids[0] != "0" and ids[1] == user,
             r.stdout + r.stderr, t0)
+
+    # the build compiled every kernel (python -m sim_server.kernel.warm): warming again in the
+    # container loads each from the cache and saves nothing (numba's cache log)
+    t0 = time.monotonic()
+    r = in_container(ctr, ["env", "NUMBA_DEBUG_CACHE=1", "python", "-m", "sim_server.kernel.warm"])
+    c.check("every kernel was compiled at build time (warming again loads all, compiles none)",
+            r.returncode == 0 and "data loaded from" in r.stdout and "data saved to" not in r.stdout,
+            r.stdout[-3000:] + r.stderr, t0)
 
     t0 = time.monotonic()
     r = in_container(ctr, ["udoftt", "run", "case1", "--dt", "1"])

@@ -25,6 +25,8 @@ import sys
 import tempfile
 import time
 
+from sim_server.kernel.warm import WARMERS
+
 _PRELUDE = """
 import json, time
 from sim_server import kernel
@@ -37,40 +39,18 @@ fns = {f.__qualname__: len(d.signatures) for f, d in kernel._compiled.items()
        if hasattr(d, "signatures") and d.signatures}
 print(json.dumps({"in_process_s": dt, "compiled": fns}))
 """
-_GLIDER = """
-from sim_server.scenario.loader import load_scenario
-from sim_server.simulation import Simulation
-sim = Simulation(load_scenario({name!r}), kernel_name="numba")
-assert sim.kernel == "numba", sim.kernel
-sim.step_frame()
+# what each kernel's first start runs: the same warmers the Dockerfile's build step runs
+_WARM = """
+from sim_server.kernel import warm
+warm.WARMERS[{name!r}]()
 """
-KERNELS = {
-    "glider production (case3)": _GLIDER.format(name="case3"),
-    "rigid body (nesc01)": _GLIDER.format(name="nesc01"),
-    "report12 (s5)": _GLIDER.format(name="s5"),
-    "boost (boost01)": """
-from sim_server.boost.scenario import load
-from sim_server.boost.simulation import BoostSimulation
-sim = BoostSimulation(load("boost01"), kernel_name="numba")
-sim.step_frame()
-""",
-    "point-mass predictor (fig42)": """
-from instruments.models import FlightModel
-from instruments.predictor import StartState, propagate
-from sim_server.scenario.loader import load_scenario
-from sim_server.simulation import Simulation
-sc = load_scenario("fig42")
-st = StartState.from_frame(Simulation(sc, kernel_name="python").outputs())
-propagate(FlightModel.from_scenario(sc), st, 0.3, 0.0, kernel_name="numba")
-""",
-}
 
 
-def start(code: str, cache_home: str) -> tuple[float, dict]:
+def start(name: str, cache_home: str) -> tuple[float, dict]:
     env = dict(os.environ, XDG_CACHE_HOME=cache_home)
     env.pop("NUMBA_CACHE_DIR", None)
     t0 = time.perf_counter()
-    out = subprocess.run([sys.executable, "-c", _PRELUDE + code + _REPORT], check=True,
+    out = subprocess.run([sys.executable, "-c", _PRELUDE + _WARM.format(name=name) + _REPORT], check=True,
                          env=env, capture_output=True, text=True).stdout
     wall = time.perf_counter() - t0
     return wall, json.loads(out.strip().splitlines()[-1])
@@ -86,12 +66,12 @@ def main() -> None:
     print(f"load average {os.getloadavg()[0]:.1f} (the machine may be shared)")
     print(f"{'kernel':30s} {'first start':>12s} {'in-process':>11s} {'cached':>8s} "
           f"{'in-process':>11s}  compiled")
-    for name, code in KERNELS.items():
+    for name in WARMERS:
         if words and not any(w in name for w in words):
             continue
         home = tempfile.mkdtemp(prefix="udoftt-startup-")
-        cold, info = start(code, home)
-        warm = [start(code, home) for _ in range(a.repeats)]
+        cold, info = start(name, home)
+        warm = [start(name, home) for _ in range(a.repeats)]
         fns = info["compiled"]
         print(f"{name:30s} {cold:11.1f}s {info['in_process_s']:10.1f}s "
               f"{statistics.median(w[0] for w in warm):7.2f}s "
