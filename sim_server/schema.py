@@ -131,6 +131,11 @@ BURN_DIRECTIONS = ("retrograde", "body_axis")       # a burn's op (docs/model/mi
 BURN_MAX_DELTA_V_FT_S = 30_000.0
 BURN_MAX_ACCEL_G = 10.0
 EVENT_NAMES = ("first_altitude_minimum", "first_altitude_maximum")   # for at_event
+# what a mission's command may wait for besides those (its cores' and its own events,
+# docs/model/missions.md): a mission file's `at_event`, a script's `at burn end ...` and the
+# wire's `at_event` accept the same names
+MISSION_EVENT_NAMES = EVENT_NAMES + ("cutoff", "orbit_achieved", "burn_start", "burn_end",
+                                     "entry_interface", "handover")
 COMMAND_OPS = ("set", "step", "ramp")
 GUIDANCE_MODES = ("manual", "gamma_hold")          # re-entry
 BOOST_GUIDANCE_MODES = ("auto", "manual")           # boost: phase logic, or attitude hold
@@ -156,7 +161,9 @@ COMMAND_FIELDS = {
                            "beyond the scenario's end)"),
     "at_event": ("str", "optional: apply at the frame boundary after this event is detected, "
                         "as a scenario's at_event command: " + " or ".join(EVENT_NAMES)
-                 + " (not with at_frame or at_sim_time_s; rejected once the event happened)"),
+                 + "; a mission's also " + ", ".join(MISSION_EVENT_NAMES[len(EVENT_NAMES):])
+                 + " (the first time it happens; other vehicles reject those; not with "
+                   "at_frame or at_sim_time_s; rejected once the event happened)"),
 }
 COMMAND_RANGES_DEG = {"alpha": (-10.0, 50.0), "beta": (-20.0, 20.0), "bank": (-180.0, 180.0)}
 RATE_MAX_DEG_S = 20.0
@@ -283,6 +290,11 @@ LOAD_FACTOR_LIMIT_G = 5.0
 
 # what changed on the wire, newest first: (schema version, what)
 WIRE_CHANGES = (
+    (1, "a command's `at_event` also takes a mission's own events (" + ", ".join(
+        MISSION_EVENT_NAMES[len(EVENT_NAMES):]) + "), as a mission file's `at_event` and a "
+        "script's `at burn end ...` do; a core that does not raise the event (a re-entry "
+        "glider, a boost) rejects the command with the reason in the ack. Additive: the "
+        "schema version stays 1."),
     (1, "`serve --speed max` steps in batches (the compiled kernel's frames between two "
         "boundaries in one call), each up to the next frame that is published, recorded or "
         "archived, and measures its own frame rate every 0.25 wall s: `every` becomes "

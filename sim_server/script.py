@@ -6,6 +6,8 @@ One line, one instruction; `#` starts a comment; blank lines are ignored:
     at 200 s alpha ramp 20 deg at 2 deg/s
     at first altitude minimum mode gamma_hold # event-relative: the boundary after the event
     at first altitude maximum bank set 0 deg
+    at burn end alpha ramp 30 deg at 1 deg/s  # a mission's events too: cutoff, orbit achieved,
+                                              # burn start, burn end, entry interface, handover
     until h < 150,000 ft                      # a wait: what follows waits for this
     beta set 1 deg                            # untagged: at once (after the waits before it)
     abort
@@ -38,8 +40,10 @@ from dataclasses import dataclass
 from sim_server import schema
 from sim_server.units import EXAMPLES, QuantityError, parse_quantity
 
-EVENTS = {("first", "altitude", "minimum"): "first_altitude_minimum",
-          ("first", "altitude", "maximum"): "first_altitude_maximum"}
+# `at EVENT`: the event's words (`at burn end`) or its name (`at burn_end`); a mission's
+# events besides the re-entry's two (schema.MISSION_EVENT_NAMES), which the other cores refuse
+EVENTS = {tuple(name.split("_")): name for name in schema.MISSION_EVENT_NAMES}
+_EVENT_LIST = ", ".join(" ".join(words) for words in EVENTS)
 AXES = ("alpha", "beta", "bank")
 # until VAR: state field, dimension of the quantity, factor from the internal unit to the field
 WAIT_VARIABLES = {
@@ -289,20 +293,28 @@ def _parse_line(ln: _Line):
         return Wait(ln.number, ln.text, var.lower(), fld, op, x * factor)
     if head == "at":
         ln.next("at")
-        if ln.peek() == "first":
-            words = []
-            while len(words) < 3:
-                words.append(ln.next("an event (first altitude minimum / maximum)").lower())
-            name = EVENTS.get(tuple(words))
-            if name is None:
-                ln.fail(f"unknown event {' '.join(words)!r} (expected first altitude minimum "
-                        "or first altitude maximum)")
-            return _action(ln, None, name)
+        if ln.peek() is not None and not _NUMBER.match(ln.peek()):
+            return _action(ln, None, _event(ln))
         t = ln.quantity("time", 'a sim time (e.g. "185 s") or an event (first altitude minimum)')
         if t < 0.0:
             ln.fail(f"a sim time must be >= 0, got {t:g} s")
         return _action(ln, t, None)
     return _action(ln, None, None)
+
+
+def _event(ln: _Line) -> str:
+    """The event after `at`: its words or its underscore name, the longest that matches."""
+    rest = [t.lower() for t in ln.tokens[ln.i:]]
+    if rest[0] in schema.MISSION_EVENT_NAMES:
+        ln.i += 1
+        return rest[0]
+    for n in (3, 2, 1):
+        name = EVENTS.get(tuple(rest[:n]))
+        if name is not None:
+            ln.i += n
+            return name
+    ln.fail(f"unknown event {' '.join(rest[:3])!r} after at (expected a sim time such as "
+            f'"185 s", or one of {_EVENT_LIST})')
 
 
 def parse_script(text: str, source: str = "<script>") -> Script:

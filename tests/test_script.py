@@ -84,6 +84,7 @@ BAD_LINES = [
     ("at 185 s", "expected a command"),
     ("at -5 s abort", "a sim time must be >= 0"),
     ("at first altitude middle bank set 3 deg", "unknown event 'first altitude middle'"),
+    ("at burn bank set 3 deg", "unknown event 'burn bank set' after at (expected a sim time"),
     ("alpha ramp 20 deg", "alpha ramp needs a rate"),
     ("alpha ramp 20 deg at 30 deg/s", "ramp rate 30 deg/s is outside 0 < r <= 20 deg/s"),
     ("alpha ramp 20 deg at 0 deg/s", "is outside 0 < r <= 20"),
@@ -126,6 +127,35 @@ def test_shipped_scripts_parse():
         ("mode", "gamma_hold", "first_altitude_minimum")]
 
 
+def test_a_missions_events_are_script_events_in_words_or_names():
+    s = parse_script("at burn end alpha ramp 30 deg at 1 deg/s\nat burn_start bank set 10 deg\n"
+                     "at entry interface mode gamma_hold\nat orbit achieved beta set 1 deg\n"
+                     "at cutoff mode manual\nat handover bank set 0 deg\n", "m.script")
+    assert [c.at_event for c in s.commands] == ["burn_end", "burn_start", "entry_interface",
+                                                "orbit_achieved", "cutoff", "handover"]
+    assert s.commands[0].payload("i", "o")["at_event"] == "burn_end"
+    assert (s.commands[0].kind, s.commands[0].op, s.commands[0].value_deg) == ("alpha", "ramp", 30.0)
+
+
+def test_a_glider_and_a_boost_refuse_a_missions_event_with_the_reason():
+    from sim_server.boost.serving import served_boost
+
+    glider = Simulation(load_scenario("case2"), "python")
+    with pytest.raises(ValueError, match="unknown event 'burn_end' .expected first_altitude_minimum"):
+        glider.schedule_on_event("burn_end", PendingCommand("abort"))
+    _face, boost = served_boost("boost01")
+    with pytest.raises(ValueError, match="unknown event 'entry_interface' for a boost"):
+        boost.schedule_on_event("entry_interface", PendingCommand("abort"))
+
+
+def test_run_script_with_a_missions_event_on_a_glider_is_exit_2(tmp_path):
+    script = tmp_path / "m.script"
+    script.write_text("at burn end alpha set 30 deg\n")
+    r = udoftt("run", "case2", "--script", str(script), timeout=120)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, (r.returncode, r.stderr)
+    assert "m.script:1: burn end: a mission's event" in r.stderr, r.stderr
+
+
 def test_validator_at_event():
     ok = parse_command(msgpack.packb({"v": 1, "kind": "mode", "mode": "gamma_hold",
                                       "at_event": "first_altitude_minimum"}))
@@ -133,6 +163,10 @@ def test_validator_at_event():
     ok = parse_command(msgpack.packb({"v": 1, "kind": "bank", "op": "set", "value_deg": 0.0,
                                       "at_event": "first_altitude_maximum"}))
     assert ok.at_event == "first_altitude_maximum"
+    for name in ("cutoff", "orbit_achieved", "burn_start", "burn_end", "entry_interface",
+                 "handover"):                  # a mission's own (the core refuses others)
+        assert parse_command(msgpack.packb({"v": 1, "kind": "abort", "at_event": name})
+                             ).at_event == name
     for bad, reason in [({"at_event": "apogee"}, "at_event: expected one of"),
                         ({"at_event": 3}, "at_event: expected one of"),
                         ({"at_event": "first_altitude_minimum", "at_sim_time_s": 10.0},

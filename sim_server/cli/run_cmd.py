@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 import sys
 
+from sim_server import schema
 from sim_server.scenario.loader import load_scenario, resolved_document
 from sim_server.scenario.model import GenericVehicle
 from sim_server.simulation import Simulation
@@ -137,6 +138,10 @@ def run_glider(args) -> int:
             if c.kind == "burn":
                 raise UserError(f"{args.script}:{c.line}: burn: a re-entry glider has no "
                                 "retro-rockets (a mission's glider phases do)")
+            if c.at_event is not None and c.at_event not in schema.EVENT_NAMES:
+                raise UserError(f"{args.script}:{c.line}: {c.at_event.replace('_', ' ')}: a "
+                                "mission's event; a re-entry raises first altitude minimum "
+                                "and first altitude maximum")
     sc = load_scenario(args.scenario, overrides)
     doc = resolved_document(args.scenario, overrides)
     out = args.out

@@ -11,7 +11,7 @@ import tomllib
 from dataclasses import dataclass
 
 from sim_server.scenario.model import STANDARD_GRAVITY_FT_S2 as STANDARD_G_FT_S2  # 1 g
-from sim_server.schema import BURN_DIRECTIONS, BURN_MAX_ACCEL_G, BURN_MAX_DELTA_V_FT_S
+from sim_server.schema import BURN_DIRECTIONS, BURN_MAX_ACCEL_G, BURN_MAX_DELTA_V_FT_S, MISSION_EVENT_NAMES
 from sim_server.suggest import did_you_mean
 from sim_server.units import parse_quantity
 
@@ -36,8 +36,7 @@ _END_KEYS = {"event", "at", "altitude"}
 _BURN_KEYS = {"delta_v", "acceleration", "direction"}
 _COMMAND_KEYS = {"at", "at_event", "kind", "op", "value", "rate", "mode"}
 # events a command may wait for (`at_event`), as the mission core raises them
-COMMAND_EVENTS = ("first_altitude_minimum", "first_altitude_maximum", "cutoff",
-                  "orbit_achieved", "burn_start", "burn_end", "entry_interface", "handover")
+COMMAND_EVENTS = MISSION_EVENT_NAMES
 
 
 class MissionScenarioError(ValueError):

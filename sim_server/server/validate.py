@@ -124,7 +124,9 @@ def parse_command(buf) -> Command:
     if sum(k in d for k in ("at_frame", "at_sim_time_s", "at_event")) > 1:
         raise Rejected(f"{kind}: give at most one of at_frame, at_sim_time_s, at_event")
     if "at_event" in d:
-        at_event = _choice(d, "at_event", f"{kind}.", schema.EVENT_NAMES)
+        # every name a core may raise; the core refuses one it does not (a glider has no
+        # burn_end), with the reason in the ack
+        at_event = _choice(d, "at_event", f"{kind}.", schema.MISSION_EVENT_NAMES)
     if "at_frame" in d:
         f = d["at_frame"]
         if isinstance(f, bool) or not isinstance(f, int) or f < 0 or f > 2 ** 53:
