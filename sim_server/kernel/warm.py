@@ -23,7 +23,10 @@ def _glider(name: str) -> None:
     sim = Simulation(load_scenario(name), kernel_name="numba")
     if sim.kernel != "numba":
         raise RuntimeError(f"{name}: the core runs the {sim.kernel} kernel, not numba")
+    # what serving a frame runs: the step, then the observed quantities (the production
+    # glider's observe is a kernel of its own)
     sim.step_frame()
+    sim.outputs()
 
 
 def glider_production() -> None:
