@@ -154,8 +154,9 @@ GT_ORBIT = "groundtrack/orbit"            # after orbit_achieved: one period of 
 
 BOOST_SERIES = {
     "series/altitude": ("Altitude, ft", [("h ft", "alt_ft", (0, 128, 255))]),
-    "series/velocity": ("Velocity, ft/s", [("V inertial", "v_inertial_ft_s", (255, 120, 0)),
-                                           ("V rel", "v_rel_ft_s", (150, 150, 150))]),
+    # the glider's order of the two speeds (a mission logs both panels' series on one entity)
+    "series/velocity": ("Velocity, ft/s", [("V rel", "v_rel_ft_s", (150, 150, 150)),
+                                           ("V inertial", "v_inertial_ft_s", (255, 120, 0))]),
     "series/qbar": ("Dynamic q, psf", [("q", "qbar_psf", (200, 60, 200))]),
     "series/mach": ("Mach", [("M", "mach", (200, 200, 0))]),
     "series/thrust_weight": ("Thrust, weight, lb", [("thrust", "thrust_lb", (255, 80, 40)),
@@ -216,5 +217,40 @@ def boost_blueprint(av_x_range, av_y_range, orbit_y_range, eye_ned) -> rrb.Bluep
                          row_shares=[1.2, 0.8, 1.0]),
             rrb.Grid(*series, grid_columns=2),
             column_shares=[1.25, 1.1, 1.0]),
+        rrb.TimePanel(timeline=TIMELINE, state="collapsed"),
+        collapse_panels=True)
+
+
+# ----- a mission's orbit view (instruments.orbit_panel): the boost's ground-track map ---------
+GT_PLAN_NOW = "groundtrack/deorbit/now"      # de-orbit planner: the landing if burning now
+GT_PLAN_BEST = "groundtrack/deorbit/best"    # ... of the best burn time for the target
+GT_TARGET = "groundtrack/deorbit/target"     # static: the mission's target
+ORBIT_SERIES = "series/orbit"                # perigee / apogee heights (the boost's entity)
+ORBIT_SERIES_VIEWS = ("series/altitude", "series/velocity", "series/gamma", ORBIT_SERIES)
+TITLE_ORBIT = "Orbit: ground track and de-orbit planner"
+
+
+def orbit_blueprint(orbit_y_range) -> rrb.Blueprint:
+    """The coast and burn phases' layout: the ground track with the planner, the attitude,
+    the readout (orbit, entry interface, burn, planner) and the events, the series."""
+    gt = rrb.MapView(origin=GT, name=TITLE_ORBIT, zoom=1.0,
+                     overrides={"/" + GT_TRACK: _always_from_start()})
+    att = rrb.Spatial3DView(origin=ATT, name=TITLE_ATT)
+    adi = rrb.Spatial2DView(origin=ADI, name=TITLE_ADI,
+                            visual_bounds=rrb.VisualBounds2D(x_range=[-125.0, 125.0],
+                                                             y_range=[-150.0, 150.0]))
+    titles = {**{e: t for e, (t, _s) in SERIES.items()}, ORBIT_SERIES: BOOST_SERIES[ORBIT_SERIES][0]}
+    series = [rrb.TimeSeriesView(origin=e, name=titles[e], axis_x=_whole_run(),
+                                 axis_y=rrb.ScalarAxis(range=list(orbit_y_range))
+                                 if e == ORBIT_SERIES else None)
+              for e in ORBIT_SERIES_VIEWS]
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            gt,
+            rrb.Vertical(rrb.Horizontal(att, adi),
+                         rrb.TextDocumentView(origin=READOUT, name=TITLE_READOUT),
+                         _events_view(), row_shares=[1.0, 1.1, 0.9]),
+            rrb.Grid(*series, grid_columns=1),
+            column_shares=[1.6, 1.0, 0.8]),
         rrb.TimePanel(timeline=TIMELINE, state="collapsed"),
         collapse_panels=True)

@@ -87,9 +87,9 @@ class BoostPanel:
                                   (-0.25 * apogee_alt_ft, 1.15 * apogee_alt_ft), eye_ned)
 
     # ----- static ------------------------------------------------------------------------
-    def log_static(self) -> None:
+    def log_static(self, with_mesh: bool = True) -> None:
         s = self.scenario
-        bv.log_static(self.geom, s.lat_deg, s.lon_deg, s.site)
+        bv.log_static(self.geom, s.lat_deg, s.lon_deg, s.site, with_mesh)
 
     # ----- events ------------------------------------------------------------------------
     def on_events(self, events) -> None:

@@ -80,7 +80,8 @@ def circular_speed_ft_s(h_ft):
 
 
 # ----- static layers ------------------------------------------------------------------------
-def log_static(geom: AVGeometry, lat0_deg: float, lon0_deg: float, site: str) -> None:
+def log_static(geom: AVGeometry, lat0_deg: float, lon0_deg: float, site: str,
+               with_mesh: bool = True) -> None:
     ui = rr.Radius.ui_points
     x_max, y_min = geom.v_top_ft_s / FT_S_PER_UNIT, -geom.h_top_ft / geom.ft_per_unit
     # guides: target perigee altitude, circular speed, the speed the target needs at perigee
@@ -139,7 +140,7 @@ def log_static(geom: AVGeometry, lat0_deg: float, lon0_deg: float, site: str) ->
     rr.log(bp.GT_SITE, rr.GeoPoints(lat_lon=[[lat0_deg, lon0_deg]], radii=ui(6.0),
                                     colors=[(0, 200, 0)]), static=True)
     # attitude and ADI: the glider's views with a rocket
-    views.log_attitude_static(attitude.rocket_mesh())
+    views.log_attitude_static(attitude.rocket_mesh() if with_mesh else None)
     # per-tick styles, so each tick logs positions only
     rr.log(bp.AV_CURRENT, rr.Points2D.from_fields(colors=[C_CURRENT, C_FLOWN_REL],
                                                   radii=[ui(6.0), ui(4.0)]), static=True)
@@ -179,19 +180,26 @@ def log_display(geom: AVGeometry, s: dict, prev: dict | None, readout: str) -> N
     h = s["alt_ft"]
     p = geom.xy([s["v_inertial_ft_s"], s["v_rel_ft_s"]], [h, h])
     rr.log(bp.AV_CURRENT, rr.Points2D.from_fields(positions=p))
-    lat, lon = s["lat_deg"], s["lon_deg"]
-    rr.log(bp.GT_CURRENT, rr.GeoPoints.from_fields(positions=np.array([[lat, lon]])))
     if prev is not None:
         hq = prev["alt_ft"]
         q = geom.xy([prev["v_inertial_ft_s"], prev["v_rel_ft_s"]], [hq, hq])
         rr.log(bp.AV_FLOWN, rr.LineStrips2D.from_fields(strips=np.stack([q[0], p[0]])[None]))
         rr.log(bp.AV_FLOWN_REL, rr.LineStrips2D.from_fields(strips=np.stack([q[1], p[1]])[None]))
+    log_ground_position(s, prev)
+    views.log_attitude(s)
+    rr.log(bp.READOUT, rr.TextDocument(readout, media_type=rr.MediaType.MARKDOWN))
+
+
+def log_ground_position(s: dict, prev: dict | None) -> None:
+    """The ground track's current point and the segment flown since the previous display
+    (none across the date line); shared with a mission's orbit view."""
+    lat, lon = s["lat_deg"], s["lon_deg"]
+    rr.log(bp.GT_CURRENT, rr.GeoPoints.from_fields(positions=np.array([[lat, lon]])))
+    if prev is not None:
         plat, plon = prev["lat_deg"], prev["lon_deg"]
         if abs(lon - plon) < 180.0:
             rr.log(bp.GT_TRACK, rr.GeoLineStrings.from_fields(
                 line_strings=np.array([[[plat, plon], [lat, lon]]])))
-    views.log_attitude(s)
-    rr.log(bp.READOUT, rr.TextDocument(readout, media_type=rr.MediaType.MARKDOWN))
 
 
 def log_marker(geom: AVGeometry, s: dict, label: str) -> None:

@@ -36,18 +36,22 @@ SERIES_FIELDS = sorted({k for _t, items in bp.SERIES.values() for _n, k, _c in i
 class Panel:
     def __init__(self, scenario, *, predict: str = "inline", predict_every_s: float = 60.0,
                  display_every_s: float = 0.5, cfg: prediction.Config = prediction.Config(),
-                 with_recovery: bool = True, log=print):
+                 with_recovery: bool = True, log=print, model: FlightModel | None = None,
+                 origin_deg: tuple | None = None, alpha_ref_deg: float | None = None):
+        """model, origin_deg (lat, lon) and alpha_ref_deg replace what the scenario's own
+        model and initial state give (a mission's re-entry starts where the coast ends)."""
         self.scenario = scenario
-        self.model = FlightModel.from_scenario(scenario)
+        self.model = model or FlightModel.from_scenario(scenario)
         self.predict = predict
         self.predict_every_s = predict_every_s
         self.display_every_s = display_every_s
         self.cfg = cfg
         self.log = log
         ic = scenario.initial
-        self.alpha_ref_deg = math.degrees(ic.alpha_rad)
+        self.alpha_ref_deg = math.degrees(ic.alpha_rad) if alpha_ref_deg is None else alpha_ref_deg
         self.corridor = corridor.compute(self.model, self.alpha_ref_deg, with_recovery=with_recovery)
-        self.lat0, self.lon0 = math.degrees(ic.latitude_rad), math.degrees(ic.longitude_rad)
+        self.lat0, self.lon0 = origin_deg or (math.degrees(ic.latitude_rad),
+                                              math.degrees(ic.longitude_rad))
         self.events_seen: set = set()
         self.prev_display: dict | None = None
         self.last_display_tick = -1
@@ -57,7 +61,7 @@ class Panel:
         self.footprint = None
         self.footprint_t = None
         self.epoch = None
-        self.worker = prediction.Worker(scenario, cfg) if predict == "worker" else None
+        self.worker = prediction.Worker(scenario, cfg, model) if predict == "worker" else None
         self.counts = {"states": 0, "series": 0, "displays": 0, "predictions": 0, "events": 0}
         self.rate = live_rate.LiveRate()
         self.clock = views.ClockSlips()
@@ -78,8 +82,8 @@ class Panel:
             rr.send_blueprint(self.blueprint(), make_active=True, make_default=True)
 
     # ----- static ------------------------------------------------------------------------
-    def log_static(self) -> None:
-        views.log_static(self.corridor, self.lat0, self.lon0)
+    def log_static(self, with_mesh: bool = True) -> None:
+        views.log_static(self.corridor, self.lat0, self.lon0, with_mesh)
 
     # ----- events ------------------------------------------------------------------------
     def on_events(self, events) -> None:

@@ -44,12 +44,24 @@ def refresh(model: FlightModel, scenario, state: dict, events_seen=(), cfg: Conf
     return fp
 
 
-def _child(conn, scenario, cfg: Config) -> None:
+@dataclass
+class Refresh:
+    """The glider's job for a Worker: `refresh` of a state (model None: the scenario's)."""
+    scenario: object
+    cfg: Config = Config()
+    model: FlightModel | None = None
+
+    def __call__(self, state: dict, events_seen):
+        if self.model is None:              # built once, in the child
+            self.model = FlightModel.from_scenario(self.scenario)
+        return refresh(self.model, self.scenario, state, events_seen, self.cfg)
+
+
+def _child(conn, job) -> None:
     try:
         os.nice(10)
     except OSError:
         pass
-    model = FlightModel.from_scenario(scenario)
     while True:
         try:
             msg = conn.recv()
@@ -59,7 +71,7 @@ def _child(conn, scenario, cfg: Config) -> None:
             return
         state, events_seen = msg
         try:
-            conn.send((state, refresh(model, scenario, state, events_seen, cfg), None))
+            conn.send((state, job(state, events_seen), None))
         except Exception as e:            # report, keep serving
             conn.send((state, None, f"{type(e).__name__}: {e}"))
 
@@ -67,10 +79,14 @@ def _child(conn, scenario, cfg: Config) -> None:
 class Worker:
     """A background predictor process; one refresh in flight at a time."""
 
-    def __init__(self, scenario, cfg: Config = Config()):
+    def __init__(self, scenario, cfg: Config = Config(), model: FlightModel | None = None,
+                 job=None):
+        """job: a picklable callable (state, events_seen) -> result; default the glider's
+        Refresh of `scenario` (a mission's de-orbit planner brings its own)."""
         ctx = mp.get_context("spawn")
         self.conn, child = ctx.Pipe()
-        self.proc = ctx.Process(target=_child, args=(child, scenario, cfg), daemon=True,
+        job = job or Refresh(scenario, cfg, model)
+        self.proc = ctx.Process(target=_child, args=(child, job), daemon=True,
                                 name="udoftt-predictor")
         self.proc.start()
         child.close()

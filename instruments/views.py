@@ -66,7 +66,8 @@ def _runs(xy):
 
 
 # ----- static layers ------------------------------------------------------------------------
-def log_static(corridor, lat0_deg: float, lon0_deg: float) -> None:
+def log_static(corridor, lat0_deg: float, lon0_deg: float, with_mesh: bool = True) -> None:
+    """with_mesh False: no static vehicle mesh (a mission logs each phase's at its time)."""
     # h-V: corridor lines (clipped to the plot), axes with ticks
     legend = []
     for name, (v, h) in corridor.lines.items():
@@ -117,7 +118,7 @@ def log_static(corridor, lat0_deg: float, lon0_deg: float) -> None:
     rr.log(bp.MAP_START, rr.GeoPoints(lat_lon=[[lat0_deg, lon0_deg]],
                                       radii=rr.Radius.ui_points(5.0), colors=[(0, 200, 0)]),
            static=True)
-    log_attitude_static(attitude.glider_mesh())
+    log_attitude_static(attitude.glider_mesh() if with_mesh else None)
     log_display_styles()
     # series styles
     for ent, (_title, items) in bp.SERIES.items():
@@ -187,6 +188,14 @@ def log_earth(graticule: str, coast: str, labels: str, lat0_deg: float, lon0_deg
                                      radii=ui(0.9), colors=[(190, 190, 190)]), static=True)
 
 
+def log_vehicle_mesh(mesh, static: bool = True) -> None:
+    """The vehicle's mesh (vertices, triangles, colours) in body axes; a mission logs it on
+    the timeline at each core's first phase (static data would hide the other vehicle)."""
+    v, tri, col = mesh
+    rr.log(bp.ATT_MESH, rr.Mesh3D(vertex_positions=np.asarray(v, float) * MESH_SCALE,
+                                  triangle_indices=tri, vertex_colors=col), static=static)
+
+
 def log_attitude_static(mesh) -> None:
     """The 3-D attitude view's world (NED, horizon grid, north / east arrows, the vehicle's
     mesh (vertices, triangles, colours) in body axes) and the ADI's fixed frame; shared by
@@ -198,9 +207,8 @@ def log_attitude_static(mesh) -> None:
     rr.log(bp.ATT_NORTH, rr.Arrows3D(origins=[[-7.0, -7.0, 0.0]] * 2,
                                      vectors=[[3.5, 0, 0], [0, 3.5, 0]], colors=[(255, 200, 0),
                                      (0, 170, 255)], labels=["N", "E"], radii=0.06), static=True)
-    v, tri, col = mesh
-    rr.log(bp.ATT_MESH, rr.Mesh3D(vertex_positions=np.asarray(v, float) * MESH_SCALE,
-                                  triangle_indices=tri, vertex_colors=col), static=True)
+    if mesh is not None:
+        log_vehicle_mesh(mesh)
     # ADI frame
     ring, ticks, aircraft, tape = attitude.adi_frame()
     # mid greys and amber text: readable on the viewer's light and dark themes alike

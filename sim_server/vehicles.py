@@ -72,10 +72,10 @@ MISSION = Vehicle(
     glider_limits=False,
     run="sim_server.cli.mission_run:run_mission_args", serve="sim_server.cli.serve_cmd:serve_mission",
     from_session="sim_server.replay:mission_from_session",
-    panel_for_session="sim_server.mission.serving:panel_not_yet",
-    panel_live="sim_server.mission.serving:panel_not_yet",
-    panel_scenario_from_header="sim_server.mission.serving:panel_not_yet",
-    panel_scenario_for_status="sim_server.mission.serving:panel_not_yet")
+    panel_for_session="instruments.mission_panel:for_session",
+    panel_live="instruments.mission_panel:live",
+    panel_scenario_from_header="instruments.mission_panel:scenario_from_header",
+    panel_scenario_for_status="instruments.mission_panel:scenario_for_status")
 
 VEHICLES = (GLIDER, BOOST, MISSION)
 

@@ -376,14 +376,3 @@ def test_the_coast_on_wgs84_j2_drifts_at_the_analytic_j2_secular_rates(tmp_path)
     d_argp = math.remainder(argp1 - argp0, 2.0 * math.pi)
     assert d_raan == pytest.approx(raan_rate * dt, rel=0.01)
     assert d_argp == pytest.approx(argp_rate * dt, rel=0.01)
-
-
-def test_the_panel_says_in_one_line_that_a_mission_has_none_yet():
-    from sim_server import vehicles
-    from sim_server.cli.errors import UserError
-
-    for what in ("panel_live", "panel_for_session", "panel_scenario_from_header",
-                 "panel_scenario_for_status"):
-        with pytest.raises(UserError, match="a mission has no panel yet") as e:
-            vehicles.MISSION.call(what, {}, None)
-        assert e.value.code == 2 and "\n" not in str(e.value)

@@ -53,12 +53,3 @@ def mission_from_document(doc: dict, source_text: str, source_path: str, origin:
     ms = from_dict(doc, origin, source_text=source_text, source_path=source_path)
     return face_of(ms), MissionSimulation(ms, kernel_name=kernel_name)
 
-
-def panel_not_yet(*_args, **_kw):
-    """The panel entries of the vehicle registry for a mission: the panel that follows the
-    phase is not built yet, so `udoftt panel` says so in one line (exit 2)."""
-    from sim_server.cli.errors import UserError
-
-    raise UserError("a mission has no panel yet (the phase-following panel of "
-                    "docs/model/missions.md is not built); fly it without `udoftt panel`, "
-                    "or replay its session's events")
