@@ -668,6 +668,16 @@ class Simulation(CommandQueue):
         v = self.observe()
         return tuple(v[i] for i in _PEAK_INDEX)
 
+    def step_with(self, frames_fn, *args) -> None:
+        """Step the production glider with `frames_fn(st, prm, fp, k_end, kc, *args)` in place
+        of its frame kernel: the same contract (step to k_end or to a flagged step, return the
+        flags), with the observe constants kc, for a kernel that also looks at the frame
+        boundaries on the way (a Monte Carlo run's, sim_server/kernel/glider_campaign.py)."""
+        if self._prm is None or self._kfn is None:
+            raise ValueError("step_with: the production glider's frame kernel only")
+        kc = self._kc
+        self._kfn = lambda st, prm, fp, k_end: frames_fn(st, prm, fp, k_end, kc, *args)
+
     def outputs(self) -> dict:
         if self._obs_fn is not None:
             out = outputs_dict(self.observe())

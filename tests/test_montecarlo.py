@@ -406,3 +406,69 @@ def test_peak_sample_is_the_outputs_values_bit_for_bit(kernel, formulation):
         if not sim.step_frame():
             break
     assert n > 1000
+
+
+SAMPLED = """
+[scenario]
+name = "sampled"
+extends = "case3"
+
+[[commands]]
+at = "60 s"
+kind = "alpha"
+op = "ramp"
+value = "25 deg"
+rate = "0.5 deg/s"
+
+[[commands]]
+at_event = "first_altitude_maximum"
+kind = "bank"
+op = "set"
+value = "-30 deg"
+"""
+
+
+@pytest.mark.parametrize("kernel", ["python", "numba"])
+def test_samples_in_the_kernel_are_the_samples_from_python(tmp_path, kernel):
+    """A run's peaks and h-V trace taken inside the compiled frame loop
+    (sim_server/kernel/glider_campaign.py) equal, bit for bit, those of sampling every
+    boundary from Python through fast_time.fly, under both kernels, through a timed bank step,
+    an alpha ramp over many samples, an event-triggered command, the Mach floor and the end;
+    at frame rates of one and of several steps a frame, with sample and trace periods that are
+    not whole frames."""
+    if kernel == "numba":
+        pytest.importorskip("numba")
+    from sim_server.montecarlo import flight
+
+    path = tmp_path / "sampled.toml"
+    path.write_text(SAMPLED)
+    cases = [(['integration.dt="1 s"', 'integration.frame_rate="1 Hz"'], 1.0, 10.0),
+             (['integration.dt="0.5 s"', 'integration.frame_rate="1 Hz"',
+               "initial.flight_path_angle=\"-1.1 deg\""], 3.3, 7.7)]
+    for items, every, trace_every in cases:
+        new = flight._fly(str(path), items, every, trace_every, kernel)
+        old = flight._fly(str(path), items, every, trace_every, kernel, sample_in_kernel=False)
+        assert json.dumps(new, sort_keys=True) == json.dumps(old, sort_keys=True), items
+        assert new["end_reason"] == "altitude_below" and len(new["trace"][0]) > 20
+        assert new["max_load_g"] > 0.0 and new["first_min_alt_ft"] is not None
+
+
+def test_scenario_source_loads_as_load_scenario(tmp_path):
+    """A worker parses its scenario once (loader.ScenarioSource): each run's Scenario equals
+    load_scenario's with the same --set items, no run's items leak into the next, and an
+    edited file is read again."""
+    from sim_server.montecarlo import flight
+    from sim_server.scenario.loader import ScenarioSource, load_scenario
+
+    path = tmp_path / "sampled.toml"
+    path.write_text(SAMPLED)
+    src = ScenarioSource(str(path))
+    a = ['initial.speed="23000 ft/s"', 'commands[0].at="180 s"']
+    assert src.load(a) == load_scenario(str(path), a)
+    assert src.load([]) == load_scenario(str(path))
+    assert src.load([]) != src.load(a)
+    assert flight._scenario(str(path), a) == load_scenario(str(path), a)
+    path.write_text(SAMPLED.replace("-30 deg", "-20 deg") + "\n")
+    os.utime(path, ns=(0, 0))     # a changed stamp, however fast the edit
+    assert not src.unchanged()
+    assert flight._scenario(str(path), []) == load_scenario(str(path))

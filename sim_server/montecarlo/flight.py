@@ -1,6 +1,8 @@
-"""One Monte Carlo run (a boost's: sim_server/montecarlo/boost_flight.py): load the scenario with the run's `--set` items, fly it in fast time
-through the public core (load_scenario + Simulation + fast_time.fly, so whichever stepping
-kernel the core has is the one flown), and reduce it to its outcome.
+"""One Monte Carlo run (a boost's: sim_server/montecarlo/boost_flight.py): load the scenario
+with the run's `--set` items, fly it in fast time through the public core (Simulation, so
+whichever stepping kernel the core has is the one flown), and reduce it to its outcome. The
+production glider's samples are taken inside its frame loop
+(sim_server/kernel/glider_campaign.py): a run is a few kernel calls.
 
 This is the function a worker runs (a process-pool worker or a dask worker): arguments and
 result are plain data, and nothing here depends on which worker or in which order.
@@ -31,30 +33,63 @@ def fly_run(scenario: str, items: list[str], index: int, sample_every_s: float =
         return {"index": index, "error": f"{type(e).__name__}: {' '.join(reason.split())}"}
 
 
-def _fly(scenario, items, sample_every_s, trace_every_s, kernel) -> dict:
+_sources: dict = {}          # this worker's parsed scenarios (loader.ScenarioSource), by name
+
+
+def _scenario(scenario: str, items: list[str]):
+    """The run's Scenario: the scenario file is read and parsed once per worker process, and
+    each run applies its own --set items to a fresh copy (load_scenario's result, bit for bit);
+    read again when one of its files changes (a long-lived dask worker between campaigns)."""
+    from sim_server.scenario.loader import ScenarioSource
+
+    src = _sources.get(scenario)
+    if src is None or not src.unchanged():
+        src = _sources[scenario] = ScenarioSource(scenario)
+    return src.load(items)
+
+
+def _fly(scenario, items, sample_every_s, trace_every_s, kernel, sample_in_kernel=True) -> dict:
+    """`sample_in_kernel`: the production glider's samples are taken inside its compiled frame
+    loop (sim_server/kernel/glider_campaign.py); False samples every boundary from Python
+    through fast_time.fly, the reference the test compares it with (the other formulations
+    always do)."""
+    import numpy as np
+
     from sim_server import fast_time
-    from sim_server.scenario.loader import load_scenario
+    from sim_server import kernel as kernels
+    from sim_server.kernel import glider_campaign as gc
     from sim_server.simulation import Simulation
 
-    sc = load_scenario(scenario, items)
-    sim = Simulation(sc, kernel_name=kernel)
-    peaks = [float("-inf")] * len(PEAKS)
-    trace_v, trace_h = [], []
-    next_trace = [0.0]
+    sim = Simulation(_scenario(scenario, items), kernel_name=kernel)
+    smp = np.array([sample_every_s, sample_every_s, 0.0, trace_every_s, 0.0])
+    peaks = np.full(gc.N_PEAKS, -np.inf)
+    # at most one trace point a sample, and at most one sample a frame (and the end)
+    cap = sim.frame_at_or_after(sim.end_time_s()) + 3
+    trace_v, trace_h = np.zeros(cap), np.zeros(cap)
 
-    def sample(s):
-        # the few outputs the peaks need (Simulation.peak_sample: outputs()'s values, bit for
-        # bit, at a fraction of its cost)
-        t, alt, v_rel, *values = s.peak_sample()
-        for j, v in enumerate(values):
-            if v > peaks[j]:
-                peaks[j] = v
-        if t >= next_trace[0] - 1e-9 or s.ended:
-            trace_v.append(v_rel)
-            trace_h.append(alt)
-            next_trace[0] += trace_every_s
+    def sample(s, ended=False):
+        gc.take_sample(*s.peak_sample(), ended, smp, peaks, trace_v, trace_h)
 
-    fast_time.fly(sim, sample=sample, every_s=sample_every_s)
+    if sample_in_kernel and sim.observed_fields is not None:
+        frames = gc.campaign_frames if sim.kernel == "python" else \
+            kernels.compile(gc.campaign_frames)
+        sim.step_with(frames, sim.steps_per_frame, smp, peaks, trace_v, trace_h)
+        sample(sim)
+        while True:
+            # to the next boundary where Python has work (a command due, an event, the end);
+            # the samples between are taken in the kernel
+            sim.step_frames(1 << 40)
+            if sim.ended:
+                break
+            if sim.t_s >= smp[gc.S_NEXT] - 1e-9:
+                sample(sim)
+                gc.next_sample_after(smp, sim.t_s)
+        sample(sim, True)
+    else:
+        def sample_py(s):
+            sample(s, s.ended)
+        fast_time.fly(sim, sample=sample_py, every_s=sample_every_s)
+    n = int(smp[gc.S_N_TRACE])
     end = sim.end_crossing if sim.end_crossing is not None else sim.outputs()
     first_min = sim.event("first_altitude_minimum")
     return {
@@ -64,9 +99,9 @@ def _fly(scenario, items, sample_every_s, trace_every_s, kernel) -> dict:
         "end_v_rel_ft_s": end["v_rel_ft_s"],
         "flight_time_s": end["t_s"],
         "total_heat_btu_ft2": end["heat_load_btu_ft2"],
-        **{name: v for (name, _key), v in zip(PEAKS, peaks)},
+        **{name: float(v) for (name, _key), v in zip(PEAKS, peaks)},
         "first_min_alt_ft": first_min.data["alt_ft"] if first_min else None,
         "first_min_t_s": first_min.t_s if first_min else None,
         "steps": sim.step_index,
-        "trace": [trace_v, trace_h],
+        "trace": [trace_v[:n].tolist(), trace_h[:n].tolist()],
     }

@@ -410,9 +410,12 @@ def _extends_target(value: str, child: Path, child_display: str) -> tuple[Path, 
     return target, str(target)
 
 
-def _load_chain(path: Path, display: str, stack: list[tuple[Path, str]], origin: _Origin
-                ) -> tuple[dict, str]:
-    """The merged document of ``path`` and its ``extends`` ancestors, and its own text."""
+def _load_chain(path: Path, display: str, stack: list[tuple[Path, str]], origin: _Origin,
+                files: list[Path] | None = None) -> tuple[dict, str]:
+    """The merged document of ``path`` and its ``extends`` ancestors, and its own text;
+    ``files`` (when given) hears every file read."""
+    if files is not None:
+        files.append(path)
     doc, text = _read_toml(path, display)
     scen = doc.get("scenario", _MISSING)
     if scen is _MISSING:
@@ -445,7 +448,8 @@ def _load_chain(path: Path, display: str, stack: list[tuple[Path, str]], origin:
         if len(stack) + 1 >= _MAX_EXTENDS_DEPTH:
             raise ScenarioError(display, "scenario.extends",
                                 f"extends chain longer than {_MAX_EXTENDS_DEPTH} files")
-        base, _ = _load_chain(target, target_display, stack + [(path.resolve(), display)], origin)
+        base, _ = _load_chain(target, target_display, stack + [(path.resolve(), display)], origin,
+                              files)
     _merge_file(base, doc, display, replace, origin)
     return base, text
 
@@ -543,18 +547,51 @@ def _set_path(doc: dict, parts: tuple, value: Any, top: str, key: str) -> None:
         node[last] = value
 
 
+def _stamp(path: Path):
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return (st.st_mtime_ns, st.st_size)
+
+
+class ScenarioSource:
+    """A scenario file read, parsed and merged with its extends chain once. `load(overrides)`
+    is `load_scenario(name_or_path, overrides)`, the same Scenario, without reading or
+    parsing the files again: a Monte Carlo worker flies many runs of one scenario, each with
+    its own --set items. `unchanged()`: no file of the chain was modified since."""
+
+    def __init__(self, name_or_path: str | os.PathLike):
+        self.path = resolve_scenario_path(name_or_path)
+        display = _display_of(name_or_path, self.path)
+        self._origin = _Origin(display)
+        files: list[Path] = []
+        self._doc, self.text = _load_chain(self.path, display, [], self._origin, files)
+        self._stamps = [(f, _stamp(f)) for f in files]
+
+    def unchanged(self) -> bool:
+        return all(_stamp(f) == s for f, s in self._stamps)
+
+    def resolved(self, overrides: Iterable[str] | str | None) -> tuple[dict, _Origin]:
+        """A fresh copy of the merged document with `overrides` applied, and its origins."""
+        doc, origin = copy.deepcopy((self._doc, self._origin))
+        if overrides is None:
+            overrides = ()
+        elif isinstance(overrides, str):
+            overrides = (overrides,)
+        _apply_overrides(doc, overrides, origin)
+        return doc, origin
+
+    def load(self, overrides: Iterable[str] = ()) -> Scenario:
+        doc, origin = self.resolved(overrides)
+        return _Builder(origin).build(doc, source_text=self.text, source_path=str(self.path))
+
+
 def _resolve(name_or_path: str | os.PathLike, overrides: Iterable[str]
              ) -> tuple[dict, str, Path, _Origin]:
-    path = resolve_scenario_path(name_or_path)
-    display = _display_of(name_or_path, path)
-    origin = _Origin(display)
-    doc, text = _load_chain(path, display, [], origin)
-    if overrides is None:
-        overrides = ()
-    elif isinstance(overrides, str):
-        overrides = (overrides,)
-    _apply_overrides(doc, overrides, origin)
-    return doc, text, path, origin
+    src = ScenarioSource(name_or_path)
+    doc, origin = src.resolved(overrides)
+    return doc, src.text, src.path, origin
 
 
 # --------------------------------------------------------------------------------------------
@@ -1237,8 +1274,7 @@ def load_scenario(name_or_path: str | os.PathLike, overrides: Iterable[str] = ()
     (``initial.alpha=16 deg``). ``commands[N].key`` addresses the N-th merged command.
     Raises :class:`ScenarioError`.
     """
-    doc, text, path, origin = _resolve(name_or_path, overrides)
-    return _Builder(origin).build(doc, source_text=text, source_path=str(path))
+    return ScenarioSource(name_or_path).load(overrides)
 
 
 def scenario_from_dict(doc: Mapping, origin: str, *, source_text: str = "") -> Scenario:
