@@ -11,6 +11,7 @@ import numpy as np
 
 from instruments import corridor, geo
 from instruments.models import FlightModel
+from sim_server.dynamics.production import glider_planet
 
 HISTOGRAMS = (("downrange_nmi", "downrange from nominal, nmi"),
               ("crossrange_nmi", "crossrange from nominal, nmi (+ right)"),
@@ -28,9 +29,10 @@ def _good(rows):
                                                                         float)]
 
 
-def ellipse_lat_lon(nominal: dict, radius_ft: float, ell: dict, k: int, n: int = 181):
+def ellipse_lat_lon(nominal: dict, planet, ell: dict, k: int, n: int = 181):
     """The k-sigma footprint ellipse as (lat_deg, lon_deg) arrays: drawn in the nominal end
-    point's downrange/crossrange plane, mapped back with instruments.geo.from_local_xy."""
+    point's downrange/crossrange plane, mapped back with instruments.geo.from_local_xy on the
+    scenario's planet (the inverse of sim_server.montecarlo.summary.down_cross_nmi)."""
     from sim_server.outputs import NMI_FT
 
     cov = np.array(ell["cov_nmi2"])
@@ -41,10 +43,11 @@ def ellipse_lat_lon(nominal: dict, radius_ft: float, ell: dict, k: int, n: int =
     dr = pts[0] + ell["centre_downrange_nmi"]
     cr = pts[1] + ell["centre_crossrange_nmi"]
     psi = math.radians(nominal["end_heading_deg"])
-    x = (dr * math.sin(psi) + cr * math.cos(psi)) * NMI_FT / radius_ft
-    y = (dr * math.cos(psi) - cr * math.sin(psi)) * NMI_FT / radius_ft
-    lat, lon = geo.from_local_xy(math.radians(nominal["end_lat_deg"]),
-                                 math.radians(nominal["end_lon_deg"]), x, y)
+    lat0 = math.radians(nominal["end_lat_deg"])
+    n_ft, m_ft = planet.local_radii_ft(lat0)
+    x = (dr * math.sin(psi) + cr * math.cos(psi)) * NMI_FT / n_ft
+    y = (dr * math.cos(psi) - cr * math.sin(psi)) * NMI_FT / m_ft
+    lat, lon = geo.from_local_xy(lat0, math.radians(nominal["end_lon_deg"]), x, y)
     return np.degrees(lat), np.degrees(lon)
 
 
@@ -82,7 +85,7 @@ def write_pngs(out_dir: str, rows, summary, nominal, traces, scenario) -> list[s
     import matplotlib.pyplot as plt
 
     good = _good(rows)
-    radius = scenario.model.radius_ft
+    planet = glider_planet(scenario.model)
     paths = []
     # footprint on a map: lon/lat with the aspect of the latitude, ellipses, nominal point
     fig, ax = plt.subplots(figsize=(6.4, 5.2), dpi=90)
@@ -91,7 +94,7 @@ def write_pngs(out_dir: str, rows, summary, nominal, traces, scenario) -> list[s
     ell = summary.get("footprint_ellipse")
     if ell:
         for k, style in zip((1, 2, 3), ("-", "--", ":")):
-            la, lo = ellipse_lat_lon(nominal, radius, ell, k)
+            la, lo = ellipse_lat_lon(nominal, planet, ell, k)
             ax.plot(lo, la, style, color="tab:red", lw=1.2, label=f"{k} sigma")
     ax.plot([nominal["end_lon_deg"]], [nominal["end_lat_deg"]], "k+", ms=12, mew=2,
             label="nominal")
@@ -141,7 +144,7 @@ def write_rrd(path: str, rows, summary, nominal, traces, scenario) -> None:
     ell = summary.get("footprint_ellipse")
     if ell:
         for k in (1, 2, 3):
-            la, lo = ellipse_lat_lon(nominal, scenario.model.radius_ft, ell, k)
+            la, lo = ellipse_lat_lon(nominal, glider_planet(scenario.model), ell, k)
             rec.log(f"footprint/ellipse_{k}sigma",
                     rr.LineStrips2D([np.column_stack([lo, -la])], colors=[[220, 40, 40]]),
                     static=True)

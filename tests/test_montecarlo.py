@@ -16,6 +16,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from conftest import REPO, udoftt
@@ -472,3 +473,53 @@ def test_scenario_source_loads_as_load_scenario(tmp_path):
     os.utime(path, ns=(0, 0))     # a changed stamp, however fast the edit
     assert not src.unchanged()
     assert flight._scenario(str(path), []) == load_scenario(str(path))
+
+
+@pytest.mark.parametrize("planet", ["navtradevcen_1962", "wgs84_j2"])
+def test_footprint_ellipse_maps_back_on_the_planet(planet):
+    """down_cross_nmi (the table's downrange / crossrange) inverts ellipse_lat_lon (the
+    pictures' ellipses) on either planet: both measure on the planet's surface."""
+    from instruments.montecarlo_pictures import ellipse_lat_lon
+    from sim_server.montecarlo.summary import down_cross_nmi
+    from sim_server.planet.planets import PLANETS
+
+    p = PLANETS[planet]
+    nominal = {"end_lat_deg": 41.0, "end_lon_deg": -60.0, "end_heading_deg": 70.0}
+    ell = {"cov_nmi2": [[25.0, 3.0], [3.0, 4.0]], "centre_downrange_nmi": 1.5,
+           "centre_crossrange_nmi": -0.5}
+    la, lo = ellipse_lat_lon(nominal, p, ell, 2, n=9)
+    dr, cr = down_cross_nmi(nominal, p, la, lo)
+    assert abs(np.mean(dr[:-1]) - 1.5) < 1e-6 and abs(np.mean(cr[:-1]) + 0.5) < 1e-6
+    # the ellipse's points are 2 sigma away: the quadratic form of the covariance is 4
+    d = np.stack([dr - 1.5, cr + 0.5])
+    q = np.einsum("in,ij,jn->n", d, np.linalg.inv(ell["cov_nmi2"]), d)
+    assert np.allclose(q, 4.0, rtol=1e-6)
+
+
+def test_wgs84_campaign_measures_its_footprint_on_the_ellipsoid(tmp_path):
+    """A campaign on a `planet = "wgs84_j2"` scenario gives downrange / crossrange on the
+    WGS-84 ellipsoid (its radii of curvature at the nominal end), not on the 1962 sphere."""
+    from sim_server.montecarlo.summary import down_cross_nmi
+    from sim_server.planet.planets import NAVTRADEVCEN_1962, WGS84_J2
+
+    # Case I with its [model] planet keys replaced by the named modern planet
+    text = open(os.path.join(REPO, "scenarios", "case1.toml")).read()
+    fixed = ("shape", "radius", "rotation_rate", "gravity", "g0", "atmosphere")
+    lines = [ln for ln in text.splitlines() if ln.split("=")[0].strip() not in fixed]
+    lines.insert(lines.index("[model]") + 1, 'planet = "wgs84_j2"')
+    scen = tmp_path / "c1_wgs84.toml"
+    scen.write_text("\n".join(lines) + "\n")
+    disp = _write(tmp_path, SMALL)
+    p = _campaign(tmp_path, "w", disp, 3, "--workers", "1", "--no-pictures",
+                  scenario=str(scen))
+    assert p.returncode == 0, p.stderr
+    recs = _records(tmp_path / "w")
+    rows = _rows(tmp_path / "w")
+    for r in rows:
+        rec = recs[int(r["run"])]
+        want = down_cross_nmi(recs[-1], WGS84_J2, rec["end_lat_deg"], rec["end_lon_deg"])
+        sphere = down_cross_nmi(recs[-1], NAVTRADEVCEN_1962, rec["end_lat_deg"],
+                                rec["end_lon_deg"])
+        assert (float(r["downrange_nmi"]), float(r["crossrange_nmi"])) == \
+            (float(want[0]), float(want[1]))
+        assert float(r["downrange_nmi"]) != float(sphere[0])

@@ -244,9 +244,10 @@ def _write_boost_results(args, camp, dispersions, done, scenario) -> None:
 
 
 def _write_results(args, camp, dispersions, done, scenario) -> None:
+    from sim_server.dynamics.production import glider_planet
     from sim_server.montecarlo import summary as sm
 
-    rows = [r for r in sm.table_rows(done, dispersions, scenario.model.radius_ft)
+    rows = [r for r in sm.table_rows(done, dispersions, glider_planet(scenario.model))
             if r["run"] < camp.runs]
     summary = sm.summarize(rows, camp.runs)
     nominal = _write_tables(args, camp, done, rows, summary)

@@ -42,14 +42,18 @@ def limits():
             "load_factor": ("max_load_g", LOAD_FACTOR_LIMIT_G)}
 
 
-def down_cross_nmi(nominal: dict, radius_ft: float, lat_deg, lon_deg):
-    """(downrange, crossrange) nmi of end points from the nominal's end point."""
+def down_cross_nmi(nominal: dict, planet, lat_deg, lon_deg):
+    """(downrange, crossrange) nmi of end points from the nominal's end point, on the
+    scenario's planet (sim_server.planet.planets.Planet): the east and north angles about that
+    point in feet by the surface's radii of curvature there (one radius on a sphere)."""
     from instruments.geo import local_xy
 
     lat0, lon0 = math.radians(nominal["end_lat_deg"]), math.radians(nominal["end_lon_deg"])
     x, y = local_xy(lat0, lon0, np.radians(lat_deg), np.radians(lon_deg))
+    n_ft, m_ft = planet.local_radii_ft(lat0)
+    x = x * (n_ft / m_ft)          # east in meridian radians (a sphere: unchanged)
     psi = math.radians(nominal["end_heading_deg"])
-    k = radius_ft / NMI_FT
+    k = m_ft / NMI_FT
     return ((x * math.sin(psi) + y * math.cos(psi)) * k,
             (x * math.cos(psi) - y * math.sin(psi)) * k)
 
@@ -79,8 +83,9 @@ def boost_table_rows(done: dict[int, dict], dispersions) -> list[dict]:
             for i in sorted(k for k in done if k != NOMINAL)]
 
 
-def table_rows(done: dict[int, dict], dispersions, radius_ft: float) -> list[dict]:
-    """One row per finished run (index order): run, dispersed values, outcomes, --set."""
+def table_rows(done: dict[int, dict], dispersions, planet) -> list[dict]:
+    """One row per finished run (index order): run, dispersed values, outcomes, --set;
+    downrange and crossrange on `planet` (the scenario's)."""
     nominal = done.get(NOMINAL)
     lim = limits()
     rows = []
@@ -89,7 +94,7 @@ def table_rows(done: dict[int, dict], dispersions, radius_ft: float) -> list[dic
         row = _row(i, rec, dispersions, OUTCOME_COLUMNS)
         ok = "error" not in rec
         if ok and nominal is not None and "error" not in nominal:
-            dr, cr = down_cross_nmi(nominal, radius_ft, rec["end_lat_deg"], rec["end_lon_deg"])
+            dr, cr = down_cross_nmi(nominal, planet, rec["end_lat_deg"], rec["end_lon_deg"])
             row["downrange_nmi"], row["crossrange_nmi"] = float(dr), float(cr)
         if ok:
             row["limits_crossed"] = "+".join(n for n, (c, lv) in lim.items() if rec[c] > lv)

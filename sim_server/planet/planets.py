@@ -16,6 +16,7 @@ them.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from sim_server.planet import wgs84
@@ -46,6 +47,16 @@ class Planet:
     @property
     def j_radius_ft(self) -> float:
         return self.a_ft if self.j_ref_ft is None else self.j_ref_ft
+
+    def local_radii_ft(self, lat_rad: float) -> tuple[float, float]:
+        """(N, M) of the reference surface at latitude lat_rad: the radii of curvature of the
+        prime vertical (east-west) and of the meridian (north-south), the feet per radian of a
+        short east and north arc there (docs/model/planet.md 2); a sphere's are both a_ft."""
+        if self.flattening == 0.0:
+            return self.a_ft, self.a_ft
+        e2 = self.flattening * (2.0 - self.flattening)
+        w = 1.0 - e2 * math.sin(lat_rad) ** 2
+        return self.a_ft / math.sqrt(w), self.a_ft * (1.0 - e2) / (w * math.sqrt(w))
 
     @property
     def zonal(self) -> tuple[float, float, float, float, float]:
