@@ -8,7 +8,7 @@ bit-identical stepping core (docs/design.md 1).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -64,6 +64,14 @@ class FlightModel:
     g_constant_ft_s2: float
     atmosphere: str
     vehicle: GliderVehicle
+    # over an ellipsoid (radius_ft its equatorial radius), the point mass's altitude and
+    # latitude are geodetic (a mission's planet, instruments.deorbit); 0: the sphere
+    flattening: float = 0.0
+    # the ideal controller's roll-axis gains (K_ang, K_rate), when the bank is to follow its
+    # command as the glider rolls (sim_server.dynamics.production.controller_gains); (0, 0): held
+    bank_gains: tuple = (0.0, 0.0)
+    j2: float = 0.0              # J2 gravitation (inverse-square gravity only) and its radius
+    j2_radius_ft: float = 0.0
 
     @classmethod
     def from_scenario(cls, sc: Scenario) -> "FlightModel":
@@ -92,8 +100,7 @@ class FlightModel:
                    m.g_constant_ft_s2, m.atmosphere, sc.vehicle)
 
     def non_rotating(self) -> "FlightModel":
-        return FlightModel(self.radius_ft, self.mu_ft3_s2, self.g0_ft_s2, 0.0, self.gravity,
-                           self.g_constant_ft_s2, self.atmosphere, self.vehicle)
+        return replace(self, omega_rad_s=0.0)
 
     # --- planet -------------------------------------------------------------------------
     def rho_sound(self, h):

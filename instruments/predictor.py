@@ -17,8 +17,9 @@ after `t_max_s`. Its error against the full 6-DOF model is measured in tests/tes
 
 A command schedule (the rest of the scenario's commands: set / step / ramp at a sim time, or
 at the first altitude minimum / maximum) is applied at step boundaries, as the core applies
-commands at frame boundaries. Guidance mode `gamma_hold` is not modelled: the bank in force is
-held.
+commands at frame boundaries. Guidance mode `gamma_hold` (a `mode` command, or the mode in force
+at the start) is flown as the glider's core flies it: at each step's start the glider's law
+(sim_server.guidance) sets the bank from the point mass's state.
 
 The stepping is sim_server/kernel/point_mass.py: one plain-Python source, run by CPython (the
 reference) or compiled by numba (the default, the same bits; docs/kernel.md), whichever kernel
@@ -65,12 +66,13 @@ class StartState:
 @dataclass(frozen=True)
 class Command:
     """One scheduled command (radians): at a sim time, or at an event of the predicted path."""
-    kind: str                    # alpha | beta | bank
+    kind: str                    # alpha | beta | bank | mode
     op: str = "set"              # set | step | ramp
     value_rad: float = 0.0
     rate_rad_s: float = 0.0
     at_s: float | None = None
-    at_event: str | None = None  # first_altitude_minimum | first_altitude_maximum
+    at_event: str | None = None  # first_altitude_minimum | first_altitude_maximum | burn_end
+    mode: str = ""               # kind mode: manual | gamma_hold
 
 
 def schedule_after(scenario, t_s: float, events_seen=()) -> list[Command]:
@@ -187,12 +189,17 @@ def kernel_params(model: FlightModel) -> list:
     prm[point_mass.PM_MACH_FLOOR] = v.mach_floor
     prm[point_mass.PM_HEAT_K] = v.heating_k / math.sqrt(v.nose_radius_ft)
     prm[point_mass.PM_WING_LOADING] = v.wing_loading_psf
+    prm[point_mass.PM_G0] = model.g0_ft_s2
+    prm[point_mass.PM_FLATTENING] = model.flattening
+    prm[point_mass.PM_BANK_K_ANG], prm[point_mass.PM_BANK_K_RATE] = model.bank_gains
+    prm[point_mass.PM_J2], prm[point_mass.PM_J2_A] = model.j2, model.j2_radius_ft
     return prm
 
 
 _OPS = {"set": point_mass.OP_SET, "step": point_mass.OP_STEP, "ramp": point_mass.OP_RAMP}
 _EVENTS = {"first_altitude_minimum": point_mass.EVENT_MIN,
-           "first_altitude_maximum": point_mass.EVENT_MAX}
+           "first_altitude_maximum": point_mass.EVENT_MAX, "burn_end": point_mass.EVENT_BURN_END}
+_MODES = {"manual": point_mass.MODE_MANUAL, "gamma_hold": point_mass.MODE_GAMMA_HOLD}
 
 
 def _schedule_vector(schedule):
@@ -201,7 +208,11 @@ def _schedule_vector(schedule):
     by_event = [c for c in schedule if c.at_event is not None]
     out = []
     for c in timed + by_event:
-        out += [float(AXES.index(c.kind)), _OPS[c.op], float(c.value_rad), float(c.rate_rad_s),
+        if c.kind == "mode":
+            axis, value = float(point_mass.AXIS_MODE), _MODES[c.mode]
+        else:
+            axis, value = float(AXES.index(c.kind)), float(c.value_rad)
+        out += [axis, _OPS[c.op], value, float(c.rate_rad_s),
                 float(c.at_s) if c.at_s is not None else math.nan,
                 _EVENTS[c.at_event] if c.at_event is not None else 0.0]
     return out, len(timed), len(by_event)
@@ -217,7 +228,7 @@ def propagate(model: FlightModel, start: StartState, alpha_rad, bank_rad, beta_r
               schedule=(), events_seen=(), end_alt_ft: float = 100_000.0, dt_s: float = 5.0,
               t_max_s: float = 8_000.0, record_every: int = 1, stop_on_pullout: bool = False,
               starts=None, schedule_mask=None, burns=None, burn_accel_ft_s2: float = 0.0,
-              kernel_name: str | None = None) -> Prediction:
+              guidance_mode: str = "manual", kernel_name: str | None = None) -> Prediction:
     """Fly N trajectories from `start` (or from per-trajectory `starts` = (pos (3,N), vel (3,N))
     in the start's frame), each holding its alpha / beta / Euler bank, to `end_alt_ft`, in the
     kernel sim_server.kernel.point_mass (`kernel_name` python or numba; default the process's
@@ -227,7 +238,9 @@ def propagate(model: FlightModel, start: StartState, alpha_rad, bank_rad, beta_r
     comes back to zero (used for the recovery ceiling). `schedule_mask` (bool per trajectory)
     says which trajectories follow the schedule (default: all); the others hold their commands.
     `burns` = (start sim times s (N,), delta-Vs ft/s (N,)): a retro-burn per trajectory along
-    minus the inertial velocity at `burn_accel_ft_s2` (instruments.deorbit)."""
+    minus the inertial velocity at `burn_accel_ft_s2` (instruments.deorbit); a command at event
+    `burn_end` waits for each trajectory's own burn to end. `guidance_mode` is the mode in force
+    at the start (gamma_hold: the bank from the glider's law, for every trajectory)."""
     alpha = np.array(alpha_rad, dtype=float).ravel()
     bank = np.array(bank_rad, dtype=float).ravel()
     n = max(alpha.size, bank.size)
@@ -258,6 +271,7 @@ def propagate(model: FlightModel, start: StartState, alpha_rad, bank_rad, beta_r
     prm[point_mass.PM_FOUND_MIN] = 1.0 if "first_altitude_minimum" in events_seen else 0.0
     prm[point_mass.PM_FOUND_MAX] = 1.0 if "first_altitude_maximum" in events_seen else 0.0
     prm[point_mass.PM_BURN_ACCEL] = burn_accel_ft_s2
+    prm[point_mass.PM_MODE] = _MODES[guidance_mode]
     # steps: at most one per dt_s of t_max_s plus one more per timed command (a shortened step)
     rows = (int(math.ceil(t_max_s / dt_s)) + n_timed + 1) // record_every + 1
     ys = y.T.ravel()

@@ -37,6 +37,15 @@ def gamma_hold_bank(*, v_rel_ft_s: float, gamma_rad: float, r_ft: float, lift_pe
     mu_ft3_s2: gravitational parameter; omega_rad_s: earth rotation (0 if off);
     bank_now_rad: the bank in force (the side to bank to).
     """
+    return gamma_hold_bank_rad(v_rel_ft_s, gamma_rad, r_ft, lift_per_weight, pitch_rad, lat_rad,
+                               heading_rad, g0_ft_s2, mu_ft3_s2, omega_rad_s, bank_now_rad)
+
+
+def gamma_hold_bank_rad(v_rel_ft_s, gamma_rad, r_ft, lift_per_weight, pitch_rad, lat_rad,
+                        heading_rad, g0_ft_s2, mu_ft3_s2, omega_rad_s, bank_now_rad):
+    """`gamma_hold_bank` with positional arguments: the law's one home, plain scalar `math` so
+    that numba compiles it for the point-mass kernel (sim_server/kernel/point_mass.py), which
+    cannot call keyword-only functions."""
     side = -1.0 if bank_now_rad < 0.0 else 1.0
     lift_accel = lift_per_weight * g0_ft_s2
     v = v_rel_ft_s

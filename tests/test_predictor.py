@@ -203,3 +203,49 @@ def test_fig42_footprint_from_entry_interface_and_batch_equals_single():
     j = int(np.where(banks == 45.0)[0][0])
     assert abs(one.lat_end_rad[0] - fp.prediction.lat_end_rad[j]) < 1e-9
     assert abs(one.lon_end_rad[0] - fp.prediction.lon_end_rad[j]) < 1e-9
+
+
+def test_predictor_guidance_burn_lag_ellipsoid_same_bits_under_both_kernels():
+    """What the de-orbit planner adds to the point-mass kernel, the same bits under CPython and
+    numba: guidance mode gamma_hold (a `mode` command at the first altitude minimum, and the
+    mode in force at the start), a retro-burn with commands at its end (`burn_end`), the bank
+    rolled by the ideal controller's roll axis, and altitude / latitude over an ellipsoid. And
+    each of them changes where the trajectories land (none is a no-op)."""
+    pytest.importorskip("numba")
+    from dataclasses import replace
+
+    from sim_server.dynamics.production import controller_gains
+    from sim_server.planet import wgs84
+    from sim_server.scenario.model import Controller
+
+    sc = load_scenario("case2")
+    base = FlightModel.from_scenario(sc)
+    model = replace(base, flattening=wgs84.F, bank_gains=controller_gains(Controller()))
+    st = StartState.from_frame(Simulation(sc).outputs())
+    r = math.radians
+    sched = (Command("bank", "set", r(20.0), at_event="burn_end"),
+             Command("alpha", "ramp", r(25.0), r(1.0), at_event="burn_end"),
+             Command("mode", at_event="first_altitude_minimum", mode="gamma_hold"))
+    alphas = np.radians([15.0, 20.0, 25.0])
+    banks = np.radians([0.0, 30.0, -40.0])
+    burns = (st.t_s + np.array([5.0, 10.0, 20.0]), np.array([300.0, 500.0, 800.0]))
+    kw = dict(schedule=sched, burns=burns, burn_accel_ft_s2=32.174, dt_s=1.0)
+    got = {k: propagate(model, st, alphas, banks, kernel_name=k, **kw)
+           for k in ("python", "numba")}
+    assert not _differences(got["python"], got["numba"]), _differences(got["python"], got["numba"])
+    p = got["numba"]
+    assert set(p.reason.tolist()) == {1} and p.steps > 500
+    gh = {k: propagate(model, st, alphas, banks, kernel_name=k, guidance_mode="gamma_hold",
+                       dt_s=2.0) for k in ("python", "numba")}
+    assert not _differences(gh["python"], gh["numba"]), _differences(gh["python"], gh["numba"])
+    # each addition moves the landing points
+    for other in (propagate(model, st, alphas, banks, kernel_name="numba",
+                            **{**kw, "schedule": sched[:2]}),                  # no gamma_hold
+                  propagate(model, st, alphas, banks, kernel_name="numba",
+                            **{**kw, "schedule": sched[2:]}),                  # no burn_end
+                  propagate(replace(model, bank_gains=(0.0, 0.0)), st, alphas, banks,
+                            kernel_name="numba", **kw),                        # bank held
+                  propagate(replace(model, flattening=0.0), st, alphas, banks,
+                            kernel_name="numba", **kw),                        # the sphere
+                  gh["numba"]):
+        assert np.all(other.lon_end_rad != p.lon_end_rad)

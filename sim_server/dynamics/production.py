@@ -133,6 +133,15 @@ def glider_planet(model: ModelOptions) -> Planet:
                   model.atmosphere, j2, ellipsoid=ellipsoid, j_ref_ft=wgs84.A_FT)
 
 
+def controller_gains(controller: Controller) -> tuple[float, float]:
+    """The ideal controller's (K_ang, K_rate) (Eq. 4.41): K_phi = K_alpha = -wn^2 (K_beta =
+    +wn^2), K_phidot = K_alphadot = -2 zeta wn (K_betadot = +2 zeta wn); both 0 when it is off."""
+    if not controller.enabled:
+        return 0.0, 0.0
+    wn, zeta = controller.wn_rad_s, controller.zeta
+    return -wn * wn, -2.0 * zeta * wn
+
+
 def production_params(model: ModelOptions, vehicle: GliderVehicle, controller: Controller,
                       planet: Planet | None = None) -> tuple:
     """The flat parameter vector (P_* order) of the glider; checks options. `planet` (default
@@ -155,11 +164,7 @@ def production_params(model: ModelOptions, vehicle: GliderVehicle, controller: C
         raise ValueError("omit_transport_vertical exists in the report_12state formulation only")
     if model.wind.kind != "none":
         raise ValueError("winds are not modelled for the glider (the report never used them)")
-    wn, zeta = controller.wn_rad_s, controller.zeta
-    k_ang = -wn * wn                 # K_phi = K_alpha = -wn^2, K_beta = +wn^2 (Eq. 4.41)
-    k_rate = -2.0 * zeta * wn        # K_phidot = K_alphadot = -2 zeta wn, K_betadot = +2 zeta wn
-    if not controller.enabled:
-        k_ang = k_rate = 0.0
+    k_ang, k_rate = controller_gains(controller)
     gravity = {"inverse_square": GRAVITY_INVERSE_SQUARE, "constant": GRAVITY_CONSTANT,
                "none": GRAVITY_NONE, "j2": GRAVITY_J2}[model.gravity]
     prm = [0.0] * N_PARAMS
