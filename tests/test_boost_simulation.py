@@ -111,3 +111,22 @@ def test_snapshot_restore_is_bit_identical_and_bad_mode_rejected():
 def test_infeasible_target_is_refused_before_launch():
     with pytest.raises(bs.NotReachable, match="above the target inclination"):
         BoostSimulation(bs.load("boost09"))
+
+
+@pytest.mark.parametrize("kernel_name", ["python", "numba"])
+def test_coarse_step_cuts_off_at_the_step_nearest_zero_v_go(kernel_name):
+    # At dt 0.1 s one step of third-stage thrust adds ~50 ft/s: |V_go| steps from 25.6 to
+    # 21.7 ft/s, never under Martinsen's 10 ft/s, and the steering used to chase it to fuel-out.
+    # The cut-off band widens to half a step's velocity there (guidance.phase_step).
+    import dataclasses
+
+    scn = dataclasses.replace(bs.load("boost01"), dt=0.1)
+    sim = BoostSimulation(scn, kernel_name=kernel_name)
+    while sim.step_frame():
+        pass
+    assert sim.end_reason == "orbit"
+    end = sim.events[-1].data
+    assert 10.0 < end["vgo_ft_s"] < 25.0          # the widened band, not the 10 ft/s, cut it off
+    assert abs(end["a_ft"] / 30.7e6 - 1.0) < 0.005 and abs(end["e"] - 0.3) < 0.005
+    ref = bs.run(scn)                              # the stand-alone flight takes the same rule
+    assert ref.status == "orbit" and ref.t_cutoff == sim.flight.res.t_cutoff

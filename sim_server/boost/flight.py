@@ -225,7 +225,8 @@ class BoostFlight:
         else:
             # 2.-3. guidance phases and cut-off
             c, eta_ref, entered = gd.step(t, y[0:3], y[3:6], aux["wind"],
-                                          allow_cutoff=self.mode == "auto")
+                                          allow_cutoff=self.mode == "auto",
+                                          thrust_lb=aux["thrust_lb"], mass_slug=y[18], dt_s=dt)
             for ph in entered:
                 res.events.append((t, guidance.PHASE_NAMES[ph], ""))
                 if ph == guidance.VGO_STEERING:

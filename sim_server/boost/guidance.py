@@ -74,16 +74,19 @@ class BoostGuidance:
         self.vgo = None
         self.vgo_mag = None
 
-    def step(self, t, r_vec, v_vec, wind, allow_cutoff=True):
+    def step(self, t, r_vec, v_vec, wind, allow_cutoff=True, thrust_lb=0.0, mass_slug=1.0,
+             dt_s=0.0):
         """Return (c, eta_ref, transitions) for the state at time t; transitions lists the
         phases entered at this step (in order). With allow_cutoff False (manual attitude
-        hold) V_go is still computed but the cut-off phase is not entered."""
+        hold) V_go is still computed but the cut-off phase is not entered. thrust_lb,
+        mass_slug and dt_s (the coming step) widen the cut-off band on coarse steps
+        (`phase_step`)."""
         t_tilt = -1.0 if self.t_tilt is None else self.t_tilt
         (phase, t_tilt, entered, new_vgo, vgo, vgo_mag, has_c, c,
          eta_ref) = phase_step(self.phase, t_tilt, t, r_vec, v_vec, wind, allow_cutoff,
                                self.a, self.e, self.inc, self.mu, self.r_p, self.az,
                                self.eta_pad, self.tilt, self.tilt_rate, self.rise_speed,
-                               self.cutoff)
+                               self.cutoff, thrust_lb, mass_slug, dt_s)
         self.phase = phase
         if phase >= TILT:
             self.t_tilt = t_tilt
@@ -96,13 +99,20 @@ class BoostGuidance:
 
 
 def phase_step(phase, t_tilt, t, r_vec, v_vec, wind, allow_cutoff, a, e, inc, mu, r_p, az,
-               eta_pad, tilt, tilt_rate, rise_speed, cutoff):
+               eta_pad, tilt, tilt_rate, rise_speed, cutoff, thrust_lb, mass_slug, dt_s):
     """One step of the phase logic on plain values (the one home of it: `BoostGuidance.step`
     and the compiled kernel, sim_server/kernel/boost_frame.py, call it).
 
     Returns (phase, t_tilt, entered, new_vgo, vgo, vgo_mag, has_c, c, eta_ref): entered has
     bit 1 << p set for each phase p entered at this step; new_vgo says V_go was computed (in
-    V_go steering); has_c is False after cut-off (no command)."""
+    V_go steering); has_c is False after cut-off (no command).
+
+    Cut-off is Martinsen's |V_go| < `cutoff` (10 ft/s), tested every step, or, where one step
+    of thrust adds more than twice that (a coarse step near burn-out), |V_go| under half the
+    velocity the coming step adds (thrust_lb / mass_slug * dt_s): the step boundary nearest
+    to |V_go| = 0. Otherwise |V_go| steps over the 10 ft/s band, turns round and the steering
+    chases it until the fuel runs out (boost01 at dt 0.1 s). On the report's steps (0.005 s,
+    at most ~3 ft/s a step) the band is the 10 ft/s alone."""
     entered = 0
     u = unit(r_vec)
     v_rw = math.sqrt(dot(wind, wind))
@@ -127,7 +137,7 @@ def phase_step(phase, t_tilt, t, r_vec, v_vec, wind, allow_cutoff, a, e, inc, mu
         vgo = (vr[0] - v_vec[0], vr[1] - v_vec[1], vr[2] - v_vec[2])
         vgo_mag = math.sqrt(dot(vgo, vgo))
         new_vgo = True
-        if allow_cutoff and vgo_mag < cutoff:
+        if allow_cutoff and vgo_mag < max(cutoff, 0.5 * thrust_lb / mass_slug * dt_s):
             phase = CUTOFF
             entered |= 1 << CUTOFF
     if phase == VERTICAL:

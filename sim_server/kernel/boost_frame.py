@@ -145,7 +145,8 @@ def boost_step(st, stages, tables, prm, fp):
                                mode == MODE_AUTO, fp[F_A], fp[F_E], fp[F_INC], fp[F_MU],
                                fp[F_R_P], fp[F_AZ],
                                (fp[F_ETA_PAD], fp[F_ETA_PAD + 1], fp[F_ETA_PAD + 2]),
-                               fp[F_TILT], fp[F_TILT_RATE], fp[F_RISE], fp[F_CUTOFF])
+                               fp[F_TILT], fp[F_TILT_RATE], fp[F_RISE], fp[F_CUTOFF], thr,
+                               y[18], dt)
         st[PHASE] = phase
         st[T_TILT] = t_tilt
         if new_vgo:
