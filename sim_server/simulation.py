@@ -14,7 +14,6 @@ from sim_server import kernel, schema
 from sim_server.command_queue import CommandQueue
 from sim_server.commands import AXES, AppliedCommand, CommandState, PendingCommand
 from sim_server.dynamics import initial, production, report12, rigid_body
-from sim_server.dynamics.rk4 import rk4_step
 from sim_server.guidance import gamma_hold_bank
 from sim_server.outputs import (OBSERVED_FIELDS, OBSERVED_OFFSET, derived_outputs,
                                 observe_constants, outputs_dict)
@@ -91,14 +90,13 @@ class Simulation(CommandQueue):
     def __init__(self, scenario: Scenario, kernel_name: str | None = None,
                  planet: Planet | None = None):
         """`kernel_name`: "python" or "numba" (default: the process's, sim_server.kernel).
-        The production glider steps in the frame kernel (sim_server.kernel.glider_frame), the
-        other formulations step by step here; `self.kernel` names the kernel that runs.
+        Every formulation steps in its frame kernel (sim_server.kernel: glider_frame,
+        rigid_frame, report12_frame; the python kernel is the same source run by CPython);
+        `self.kernel` names the kernel that runs.
         `planet`: the production glider's planet (default: the scenario model's,
         production.glider_planet)."""
         self.scenario = scenario
         m = scenario.model
-        self.kernel = "python"
-        self._kfn = None
         self.planet = None             # the glider's planet (production and report_12state)
         self._prm = None               # the production glider's parameter vector
         if planet is not None and (m.formulation != "production"
@@ -133,13 +131,13 @@ class Simulation(CommandQueue):
 
     # ----- set-up --------------------------------------------------------------------------
     def _setup_glider_kernel(self, name: str) -> None:
-        from sim_server.kernel import glider_frame as gf
+        from sim_server.kernel import frame_parts, glider_frame
 
         sc = self.scenario
         prm = production.production_params(sc.model, sc.vehicle, sc.controller, self.planet)
         self._prm = prm
-        self._setup_kernel(name, gf, gf.glider_frame, prm, sc.vehicle.mach_floor,
-                           self.planet.a_ft)
+        self._setup_kernel(name, frame_parts.layout(glider_frame.N_Y), glider_frame.glider_frame,
+                           prm, sc.vehicle.mach_floor, self.planet.a_ft)
         # the published quantities as one vector (sim_server/kernel/glider_observe.py)
         from sim_server.kernel import glider_observe
         kc = observe_constants(sc, sc.initial.latitude_rad, sc.initial.longitude_rad,
@@ -254,8 +252,7 @@ class Simulation(CommandQueue):
         self.end_last_above: dict | None = None
         self.end_crossing: dict | None = None
         self._seq = len(self.scenario.commands)
-        if self._kfn is not None:
-            self._kernel_push()
+        self._kernel_push()
         self._apply_due()                  # commands due at frame 0 are in force from frame 0
 
     def start_at(self, y, step_index: int, cmd: CommandState) -> None:
@@ -266,8 +263,7 @@ class Simulation(CommandQueue):
         self.step_index = step_index
         self.frame = self._frame_of_step(step_index)
         self.cmd = cmd
-        if self._kfn is not None:
-            self._kernel_push()
+        self._kernel_push()
 
     # ----- time ----------------------------------------------------------------------------
     def end_time_s(self) -> float:
@@ -365,13 +361,7 @@ class Simulation(CommandQueue):
         """Advance one frame. Returns False once the run has ended (nothing more steps)."""
         if self.ended:
             return False
-        if self._kfn is not None:
-            self._kernel_frame()
-        else:
-            for _ in range(self.steps_per_frame):
-                self._step_once()
-                if self.ended:
-                    break
+        self._kernel_frame()
         self.frame = frame = -(-self.step_index // self.steps_per_frame)
         # the new boundary: commands due at this frame take effect before the next step, so
         # state frame k already shows the commands in force from k on (the test first: this
@@ -386,7 +376,7 @@ class Simulation(CommandQueue):
         boundary needs Python (a command due, gamma_hold guidance, an event, the end). Returns
         the frames advanced. In the compiled kernel the frames between go in one call."""
         start = self.frame
-        if self._kfn is None or n <= 1:
+        if n <= 1:
             for _ in range(n):
                 if not self.step_frame():
                     break
@@ -413,25 +403,6 @@ class Simulation(CommandQueue):
         self._apply_due()
         return self.frame - start
 
-    def _step_once(self) -> None:
-        k = self.step_index
-        t = self.grid.time(k)
-        h = self.grid.step(k)
-        cmd = self.cmd.as_tuple()
-        y_prev = self.y
-        y = rk4_step(self._f, t, y_prev, h, cmd)
-        if self.scenario.model.formulation == "production":
-            # keep the quaternion on the unit sphere (RK4 does not preserve the norm)
-            n = math.sqrt(y[6] * y[6] + y[7] * y[7] + y[8] * y[8] + y[9] * y[9])
-            y[6] /= n
-            y[7] /= n
-            y[8] /= n
-            y[9] /= n
-        self.y = y
-        self.step_index = k + 1
-        self.cmd.advance(h)
-        self._detect(t, y_prev, cmd)
-
     def altitude_ft(self, y=None) -> float:
         y = self.y if y is None else y
         if self.scenario.model.formulation == "report_12state":
@@ -442,31 +413,6 @@ class Simulation(CommandQueue):
         if self.scenario.model.shape == "wgs84":
             return rigid_body.geodetic_altitude_ft(self.scenario.model, y)
         return math.sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]) - self.scenario.model.radius_ft
-
-    def _detect(self, t_prev: float, y_prev: list, cmd_prev: tuple) -> None:
-        """Events on the step grid: first altitude minimum/maximum, stop conditions."""
-        t = self.grid.time(self.step_index)
-        alt = self.altitude_ft()
-        prev = self._prev
-        if prev is not None and self._prev2_alt is not None:
-            p_t, p_y, p_cmd, p_alt = prev
-            if not self._found_min and p_alt < self._prev2_alt and alt >= p_alt:
-                self._extremum("first_altitude_minimum", p_t, p_y, p_cmd)
-            elif self._found_min and not self._found_max and p_alt > self._prev2_alt and alt <= p_alt:
-                self._extremum("first_altitude_maximum", p_t, p_y, p_cmd)
-        self._prev2_alt = prev[3] if prev is not None else self.altitude_ft(y_prev)
-        self._prev = (t, self.y, self.cmd.as_tuple(), alt)
-
-        self._detect_mach_floor(t)
-        stop = self.scenario.stop
-        if stop.altitude_below_ft is not None and alt < stop.altitude_below_ft:
-            self._stop("altitude_below", t_prev, y_prev, cmd_prev)
-        elif alt < 0.0:
-            self._stop("ground_contact")
-        elif stop.time_s is not None and t >= stop.time_s - 1e-9:
-            self._stop("time")
-        elif t >= stop.max_time_s - 1e-9:
-            self._stop("max_time")
 
     def _extremum(self, kind: str, p_t: float, p_y: list, p_cmd: tuple) -> None:
         """The first altitude minimum / maximum, found at the sample (p_t, p_y, p_cmd)."""
@@ -491,10 +437,10 @@ class Simulation(CommandQueue):
         else:
             self._end(reason, now)
 
-    # ----- the frame kernel (production glider) ---------------------------------------------
+    # ----- the frame kernel (every formulation) ----------------------------------------------
     def _kernel_frame(self) -> None:
-        """One frame in the kernel; its flags become events exactly as in `_detect`. The
-        common case (no flag) is kept to one kernel call and a copy of y: it runs per frame."""
+        """One frame in the kernel; its flags become events (`_kernel_flags`). The common
+        case (no flag) is kept to one kernel call: it runs per frame."""
         ramps = self._kernel_sync_in()
         k_end = self.step_index + self.steps_per_frame
         flags = self._kfn(self._st, self._kprm, self._kfp, k_end)
@@ -604,29 +550,6 @@ class Simulation(CommandQueue):
             tuple(vec(st[gf.DET_CMD:gf.DET_CMD + 3])), float(st[gf.DET_ALT]))
         self._prev2_alt = None if st[gf.PREV2_HAS] == 0.0 else float(st[gf.PREV2_ALT])
 
-    def _detect_mach_floor(self, t: float) -> None:
-        """Event `mach_floor` at the first step end where the glider's Mach is below the floor
-        its trimmed aerodynamics are held at (docs/model/reentry.md 13.4.12): the coefficients
-        are then no longer the report's. Once per run, in every driver (fast time, serve,
-        verify), because the core raises it."""
-        floor = getattr(self.scenario.vehicle, "mach_floor", None)
-        if floor is None:
-            return
-        y = self.y
-        if self.scenario.model.formulation == "report_12state":
-            v2 = y[0] * y[0] + y[1] * y[1] + y[2] * y[2]          # inertial body velocity
-        else:
-            v2 = y[3] * y[3] + y[4] * y[4] + y[5] * y[5]          # inertial ECI velocity
-        # cheap bound first: Mach < floor needs |V| < floor * a_max + the earth's rotation
-        if v2 > _mach_floor_speed_bound_ft_s(floor) ** 2:
-            return
-        if self.event("mach_floor") is not None:
-            return
-        aux: dict = {}
-        self._f(t, y, self.cmd.as_tuple(), aux)        # one derivative call: Mach at y
-        if aux["mach"] < floor:
-            self._mach_floor_event(t, aux["mach"])
-
     def _mach_floor_event(self, t: float, mach: float) -> None:
         self.events.append(Event("mach_floor", self.frame_at_or_after(t), t,
                                  {"mach": mach, "floor": self.scenario.vehicle.mach_floor,
@@ -693,8 +616,7 @@ class Simulation(CommandQueue):
         """The core's whole mutable state as a flat record of dicts, lists, floats, ints and
         strings (msgpack carries it bit for bit): an instructor's snapshot, a session's
         archive record (sim_server.session.archive) and a resumed session's start."""
-        if self._kfn is not None:
-            self._kernel_pull_detector()
+        self._kernel_pull_detector()
         prev = self._prev
         return {
             "core": "glider", "y": list(self.y), "step_index": self.step_index,
@@ -736,8 +658,7 @@ class Simulation(CommandQueue):
         self.last_command = dict(d["last_command"]) if d["last_command"] else None
         self.end_last_above = plain(d.get("end_last_above"))
         self.end_crossing = plain(d.get("end_crossing"))
-        if self._kfn is not None:
-            self._kernel_push()
+        self._kernel_push()
 
 
 class _ListView:

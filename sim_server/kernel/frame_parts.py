@@ -1,37 +1,67 @@
 """The parts of a frame kernel that do not depend on the formulation: the flat state vector's
-layout, the step's bookkeeping, the classical RK4 stages (App. D.2.2), the ramps, the
-first-altitude-minimum / maximum detector and the stop conditions.
+layout and the flags a kernel returns, the step's bookkeeping, the classical RK4 stages
+(App. D.2.2), the quaternion's renormalisation, the ramps, the first-altitude-minimum /
+maximum detector and the stop conditions.
 
-The rigid body's and the report_12state kernels (sim_server/kernel/rigid_frame.py,
-report12_frame.py) are built from them; each supplies its derivative and its altitude. Plain
+The production glider's, the rigid body's and the report_12state kernels
+(sim_server/kernel/glider_frame.py, rigid_frame.py, report12_frame.py) are built from them;
+each supplies its derivative, its altitude and (the gliders) its Mach floor test. Plain
 scalar Python on a flat vector, so CPython runs it as the reference and
-`sim_server.kernel.compile` compiles the same functions (docs/kernel.md). The layout and the
-flags are those of the production glider's kernel (sim_server/kernel/glider_frame.py), so
-`sim_server.simulation.Simulation` drives every kernel the same way; a state block holds up to
-14 floats (the report's 13-state leaves its last slot unused).
+`sim_server.kernel.compile` compiles the same functions (docs/kernel.md). Every kernel shares
+this layout, so `sim_server.simulation.Simulation` drives them all the same way; a state block
+holds up to 14 floats (the report's 13-state leaves its last slot unused).
 """
 from __future__ import annotations
 
+import math
+import sys
 from types import SimpleNamespace
 
 from sim_server.commands import ramp_step
-from sim_server.kernel import glider_frame as _glider_frame
-# the flat vectors' layout and the flags: the production glider kernel's (one home)
-from sim_server.kernel.glider_frame import (CMD, CMD_START, DET_ALT, DET_CMD, DET_HAS, DET_T,
-                                            DET_Y, END_ALTITUDE_BELOW, END_GROUND,
-                                            END_MAX_TIME, END_TIME, EV_CMD, EV_MACH,
-                                            EV_MACH_FLOOR, EV_MAX, EV_MIN, EV_T, EV_Y,
-                                            F_ALT_BELOW, F_DT, F_FINE_DT, F_HAS_ALT_BELOW,
-                                            F_HAS_FINE, F_HAS_TIME, F_K_FINE, F_MACH_BOUND,
-                                            F_MACH_FLOOR, F_MAX_TIME, F_N_FINE, F_TIME,
-                                            FOUND_MAX, FOUND_MIN, K, MACH_SEEN, PREV2_ALT,
-                                            PREV2_HAS, RAMP_ON, RAMP_RATE, RAMP_TARGET,
-                                            T_START, Y, Y_START)
 from sim_server.stepgrid import grid_step, grid_time
 
-__all__ = ["EV_MACH", "EV_MACH_FLOOR", "F_MACH_BOUND", "F_MACH_FLOOR", "MACH_SEEN", "layout",
-           "step_time", "begin_step", "rk4_stage", "rk4_finish", "end_step", "detect",
-           "stop_flags"]
+N_BLOCK = 14       # the floats a state block holds (the largest state: the 14-state)
+# --- the state vector st
+Y = 0              # the state
+Y_START = 14       # the state at the start of the last step
+CMD_START = 28     # the commands in force during the last step
+T_START = 31       # its start time
+CMD = 32           # alpha, beta, bank commands in force (rad)
+RAMP_ON = 35       # per axis: 1.0 while a ramp is active
+RAMP_TARGET = 38
+RAMP_RATE = 41
+DET_Y = 44         # the detector's previous sample: state, commands, time, altitude
+DET_CMD = 58
+DET_T = 61
+DET_ALT = 62
+DET_HAS = 63       # 1.0 once there is a previous sample
+PREV2_ALT = 64     # the altitude two samples ago
+PREV2_HAS = 65
+FOUND_MIN = 66
+FOUND_MAX = 67
+EV_Y = 68          # the sample an extremum event reports (the previous one at detection)
+EV_CMD = 82
+EV_T = 85
+K = 86             # step index (exact as a float below 2**53)
+MACH_SEEN = 87     # 1.0 once the Mach floor's event has been raised
+EV_MACH = 88       # the Mach it reports
+N_ST = 89
+
+# --- the frame parameter vector fp
+(F_DT, F_HAS_FINE, F_FINE_DT, F_K_FINE, F_N_FINE, F_RADIUS, F_HAS_ALT_BELOW, F_ALT_BELOW,
+ F_HAS_TIME, F_TIME, F_MAX_TIME, F_MACH_FLOOR, F_MACH_BOUND) = range(13)
+N_FP = 13
+
+# --- flags returned
+EV_MIN = 1
+EV_MAX = 2
+END_ALTITUDE_BELOW = 4
+END_GROUND = 8
+END_TIME = 16
+END_MAX_TIME = 32
+END_ANY = END_ALTITUDE_BELOW | END_GROUND | END_TIME | END_MAX_TIME
+EV_MACH_FLOOR = 64
+
 
 
 def step_time(st, fp):
@@ -64,6 +94,16 @@ def rk4_finish(st, y, h, k1, k2, k3, k4, n):
     h6 = h / 6.0
     for i in range(n):
         st[Y + i] = y[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+
+
+def renormalise_quaternion(st):
+    """Keep the quaternion (state slots 6-9) on the unit sphere: RK4 does not keep its norm."""
+    q0, q1, q2, q3 = st[Y + 6], st[Y + 7], st[Y + 8], st[Y + 9]
+    n = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+    st[Y + 6] = q0 / n
+    st[Y + 7] = q1 / n
+    st[Y + 8] = q2 / n
+    st[Y + 9] = q3 / n
 
 
 def end_step(st, fp, h):
@@ -127,7 +167,7 @@ def stop_flags(fp, alt, t1):
 
 
 def layout(n_y: int) -> SimpleNamespace:
-    """What a driver needs to read and write a kernel's vectors: the glider kernel's offsets,
-    sizes and flags (sim_server/kernel/glider_frame.py) with the state's length n_y."""
-    names = {k: v for k, v in vars(_glider_frame).items() if k.isupper() and k != "N_Y"}
+    """What a driver needs to read and write a kernel's vectors: this module's offsets, sizes
+    and flags with the state's length n_y."""
+    names = {k: v for k, v in vars(sys.modules[__name__]).items() if k.isupper()}
     return SimpleNamespace(N_Y=n_y, **names)

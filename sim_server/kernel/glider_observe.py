@@ -10,7 +10,8 @@ then observed in one compiled call, units converted there once, and packed from 
 from __future__ import annotations
 
 from sim_server.dynamics.production import production_raw, production_terms
-from sim_server.kernel.glider_frame import N_Y, Y
+from sim_server.kernel.frame_parts import Y
+from sim_server.kernel.glider_frame import N_Y
 from sim_server.outputs import derived_values
 
 
@@ -22,6 +23,6 @@ def glider_observe(t, y, cmd, prm, kc):
 
 
 def observe_state(st, prm, kc, t, cmd):
-    """glider_observe of the frame kernel's state vector (sim_server.kernel.glider_frame's
+    """glider_observe of the frame kernel's state vector (sim_server.kernel.frame_parts'
     layout): y read in place, so a served frame costs no copy out of the kernel."""
     return glider_observe(t, st[Y:Y + N_Y], cmd, prm, kc)

@@ -12,8 +12,8 @@ import math
 
 from sim_server.dynamics.rigid_body import P_A_FT, P_FLAT, rigid_terms
 from sim_server.kernel.frame_parts import (DET_HAS, K, Y, Y_START, begin_step, detect,
-                                           end_step, rk4_finish, rk4_stage, step_time,
-                                           stop_flags)
+                                           end_step, renormalise_quaternion, rk4_finish,
+                                           rk4_stage, step_time, stop_flags)
 from sim_server.kernel.mathfns import new_vector
 from sim_server.planet.wgs84 import ecef_to_geodetic
 
@@ -43,13 +43,7 @@ def rigid_step(st, prm, fp):
     rk4_stage(ys, y, h, k3, N_Y)
     k4, _aux = rigid_terms(t + h, ys, prm)
     rk4_finish(st, y, h, k1, k2, k3, k4, N_Y)
-    # keep the quaternion on the unit sphere (RK4 does not preserve the norm)
-    q0, q1, q2, q3 = st[Y + 6], st[Y + 7], st[Y + 8], st[Y + 9]
-    n = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
-    st[Y + 6] = q0 / n
-    st[Y + 7] = q1 / n
-    st[Y + 8] = q2 / n
-    st[Y + 9] = q3 / n
+    renormalise_quaternion(st)
     t1 = end_step(st, fp, h)
     alt = rigid_altitude_ft(st, Y, prm)
     alt_start = rigid_altitude_ft(st, Y_START, prm) if st[DET_HAS] == 0.0 else 0.0

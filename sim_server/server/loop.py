@@ -580,7 +580,7 @@ class Server:
             if above != self._limits[kind]:
                 self._limits[kind] = above
                 self._emit_event(kind, {"above": above, "value": value, "limit": limit})
-        # the Mach-2 floor's event comes from the core (Simulation._detect_mach_floor), so fast
+        # the Mach-2 floor's event comes from the core (the frame kernels' Mach floor test), so fast
         # time and verify raise it too
 
     # ----- commands and controls at the frame boundary ---------------------------------------
