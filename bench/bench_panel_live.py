@@ -44,6 +44,8 @@ def main() -> None:
     lags = r["lags"]
     print(f"{a.scenario} at {a.speed:g}x, watched {watch:.0f} s: {len(r['frames'])} screenshots, "
           f"{len(r['shown'])} with a readable sim t")
+    print(f"the viewer drew {r.get('viewer_fps', float('nan')):.2f} frames a second (it takes in"
+          " new data about 10 ms per drawn frame)")
     first = r["first_render_s"]
     print(f"first render: {'never' if first is None else f'{first:.1f} s'} after opening the page"
           " (goal <= 30 s)")

@@ -266,9 +266,10 @@ class BoostPanel:
             self._display(last)
 
     def ingest_live(self, states, events, now: float | None = None) -> None:
-        """One render tick: frames thinned to the series (instruments.live_rate), sent once a
-        second; the newest frame to the displays at most DISPLAY_HZ a second; the prediction
-        refreshed every predict_every_s wall seconds and once at the end."""
+        """One render tick: frames thinned to the series (instruments.live_rate), sent every
+        FLUSH_EVERY_S (2 s); the newest frame to the displays at most DISPLAY_HZ a
+        second; the prediction refreshed every predict_every_s wall seconds and once at the
+        end."""
         now = time.monotonic() if now is None else now
         for s in states:
             self._check_epoch(s)

@@ -104,15 +104,9 @@ def log_static(geom: AVGeometry, lat0_deg: float, lon0_deg: float, site: str,
     legend = [("flown, V inertial", C_FLOWN, 1.5), ("flown, V rel", C_FLOWN_REL, 1.2),
               ("circular speed", C_CIRCULAR, 1.2), ("target perigee", C_PERIGEE, 1.4)]
     x0, y0, dy = 1.0, y_min + 2.2, 1.5
-    for i, (text, col, width) in enumerate(legend):
-        y = y0 + i * dy
-        rr.log(f"{bp.AV_AXES}/legend/{i}", rr.LineStrips2D([[[x0, y], [x0 + 1.6, y]]],
-                                                          colors=[col], radii=ui(width)),
-               static=True)
-        xt = x0 + 2.0 + 0.21 * len(text)          # labels are drawn centred on their point
-        rr.log(f"{bp.AV_AXES}/legend/{i}/text", rr.Points2D([[xt, y]], labels=[text], radii=0.01,
-                                                            colors=[col], show_labels=True),
-               static=True)
+    views.log_legend(f"{bp.AV_AXES}/legend",
+                     [(text, col, width, x0, y0 + i * dy, 1.6, x0 + 2.0 + 0.21 * len(text))
+                      for i, (text, col, width) in enumerate(legend)])
     axes = [np.array([[0.0, 0.0], [x_max, 0.0]]), np.array([[0.0, 0.0], [0.0, y_min]])]
     ticks, tick_pts, tick_txt = [], [], []
     for v in range(0, int(geom.v_top_ft_s) + 1, 2_000):

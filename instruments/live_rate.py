@@ -10,8 +10,9 @@ minutes behind. Live, the panel therefore logs:
   plot's full scale, from the last sample kept, the sample just before such a move so that a
   step stays a step, and one every MAX_GAP_S): a line drawn through them stays within twice
   the tolerance of the 10 Hz one, and peaks are kept (tests/test_live_rate.py); a held command costs a row every 5 s;
-  sent with `send_columns` once per `flush_every_s` wall seconds (default 1 s), so each series
-  entity gets one chunk a second instead of one per render tick;
+  sent with `send_columns` once per `flush_every_s` wall seconds (default 2 s), so each series
+  entity gets one chunk every two seconds instead of one per render tick (the series are
+  about half of the chunks; the readout, which shows the sim time, stays at `display_hz`);
 - the heavy displays (h-V point, map position, 3-D vehicle, ADI, readout) at most
   `display_hz` times a wall second (default 1), always the newest frame, and always the last
   frame of a run. Each display entity is a chunk of its own: at 5 Hz the panel sent about 80
@@ -29,7 +30,7 @@ import math
 import numpy as np
 
 SERIES_EVERY_S = 0.1      # sim seconds between series samples (a session's 10 Hz)
-FLUSH_EVERY_S = 1.0       # wall seconds between series batches
+FLUSH_EVERY_S = 2.0       # wall seconds between series batches (the viewer's intake, below)
 DISPLAY_HZ = 1.0          # display updates per wall second (see the docstring: the viewer's intake)
 BATCH_FLUSH_TICK_S = 0.25  # rerun batcher: wall seconds of rows gathered into one chunk
 

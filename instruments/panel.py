@@ -200,9 +200,9 @@ class Panel:
         self._flush_series(rows)
 
     def ingest_live(self, states, events, now: float | None = None) -> None:
-        """One render tick: frames thinned to the series (instruments.live_rate), sent once a
-        second; the newest frame to the displays at most DISPLAY_HZ a second; the predictor
-        fed / read."""
+        """One render tick: frames thinned to the series (instruments.live_rate), sent every
+        FLUSH_EVERY_S (2 s); the newest frame to the displays at most DISPLAY_HZ a
+        second; the predictor fed / read."""
         now = time.monotonic() if now is None else now
         self.on_events(events)
         if self.worker is not None:

@@ -83,16 +83,12 @@ def log_static(corridor, lat0_deg: float, lon0_deg: float, with_mesh: bool = Tru
     legend.append(("admissible corridor", C_ADMISSIBLE, 4.0))
     legend += [("flown", C_FLOWN, 2.5), ("predicted (dots)", C_PRED_HV, 2.0)]
     # the legend below the velocity axis, two columns (inside the plot it hid the upper left)
+    rows = []
     for i, (text, col, width) in enumerate(legend):
         text = text.replace(", rotating (E, equator)", ", rotating")
         x, y = HV_LEGEND_X0 + (i % 2) * HV_LEGEND_DX, HV_LEGEND_Y0 + (i // 2) * HV_LEGEND_DY
-        rr.log(f"{bp.HV_AXES}/legend/{i}", rr.LineStrips2D([[[x, y], [x + 1.2, y]]], colors=[col],
-                                                         radii=rr.Radius.ui_points(width)),
-               static=True)
-        xt = x + 1.5 + 0.2 * len(text)          # labels are drawn centred on their point
-        rr.log(f"{bp.HV_AXES}/legend/{i}/text", rr.Points2D([[xt, y]], labels=[text],
-                                                            radii=0.01, colors=[col],
-                                                            show_labels=True), static=True)
+        rows.append((text, col, width, x, y, 1.2, x + 1.5 + 0.2 * len(text)))
+    log_legend(f"{bp.HV_AXES}/legend", rows)
     x_max, y_min = 28.0, -HV_TOP_FT / bp.HV_FT_PER_UNIT
     axes = [np.array([[0.0, 0.0], [x_max, 0.0]]), np.array([[0.0, 0.0], [0.0, y_min]])]
     ticks, tick_pts, tick_txt = [], [], []
@@ -127,6 +123,23 @@ def log_static(corridor, lat0_deg: float, lon0_deg: float, with_mesh: bool = Tru
     for ent, items in bp.ANGLES.items():
         rr.log(ent, rr.SeriesLines(names=[n for n, _k, _c in items],
                                    colors=[c for _n, _k, c in items]), static=True)
+
+
+def log_legend(entity: str, rows) -> None:
+    """A plot's legend as two static entities, ENTITY/lines and ENTITY/text: rows are (text,
+    colour, line width in ui points, x, y, line length, x of the text's centre; labels are drawn
+    centred on their point). Two entities, not two per row: each entity is a chunk of its own,
+    and a web viewer on a software rasterizer takes in only a few chunks per drawn frame
+    (docs/panel.md, "Watching live in a browser")."""
+    ui = rr.Radius.ui_points
+    strips = [[[x, y], [x + n, y]] for _t, _c, _w, x, y, n, _x in rows]
+    rr.log(f"{entity}/lines", rr.LineStrips2D(strips, colors=[c for _t, c, *_r in rows],
+                                              radii=[ui(w) for _t, _c, w, *_r in rows]),
+           static=True)
+    rr.log(f"{entity}/text", rr.Points2D([[xt, y] for *_r, y, _n, xt in rows],
+                                         labels=[t for t, *_r in rows], radii=0.01,
+                                         colors=[c for _t, c, *_r in rows], show_labels=True),
+           static=True)
 
 
 def admissible_mask(corridor):

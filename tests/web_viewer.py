@@ -186,6 +186,15 @@ def screenshots(page, seconds: float, every_s: float, out_dir, prefix: str = "sh
     return shots
 
 
+# Counts the page's animation frames: the viewer (egui) draws one per requestAnimationFrame, and
+# takes in new data only about 10 ms per drawn frame, so its frame rate bounds what it can follow.
+COUNT_FRAMES_JS = """
+window.__frames = 0;
+const _raf = window.requestAnimationFrame.bind(window);
+window.requestAnimationFrame = (cb) => _raf((t) => { window.__frames++; cb(t); });
+"""
+
+
 def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id="live",
                every_s: float = 1.0, server_args=(), panel_args=()):
     """A real `udoftt serve SCENARIO --speed SPEED`, `udoftt panel --connect --web --save` on
@@ -194,7 +203,7 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
     (OCR) after the watch, so tesseract takes no CPU from the viewer meanwhile. Returns a dict:
     first_render_s (page opened -> the first screenshot with a readable sim t), lags [(wall,
     shown sim t, server sim t, lag in sim s, lag in wall s)] while the server flies, shown,
-    frames, the .rrd path and the load average."""
+    frames, viewer_fps (frames the page drew a second), the .rrd path and the load average."""
     from playwright.sync_api import sync_playwright
 
     from tests.server_harness import ServerProcess
@@ -213,12 +222,14 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
                 browser = p.chromium.launch(executable_path=chromium(), args=BROWSER_ARGS,
                                             headless=True)
                 page = browser.new_page(viewport={"width": 1600, "height": 1000})
+                page.add_init_script(COUNT_FRAMES_JS)
                 page.route("**/*", lambda r: r.continue_()
                            if urllib.parse.urlparse(r.request.url).hostname
                            in ("127.0.0.1", "localhost") else r.abort())
                 t_open = time.time()
                 page.goto(url + "&renderer=webgl&persist=0", wait_until="domcontentloaded")
                 frames = screenshots(page, watch_s, every_s, tmp_path, prefix=scenario)
+                out["viewer_fps"] = page.evaluate("window.__frames") / (time.time() - t_open)
                 browser.close()
             clock.stop()
         out["load_after"] = os.getloadavg()
