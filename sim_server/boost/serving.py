@@ -90,8 +90,24 @@ def boost_scenario(name_or_path: str, overrides=(), rate_hz: float | None = None
     return boost_from_document(doc, text, str(path), rate_hz, origin=str(name_or_path))
 
 
-def served_boost(name_or_path: str, rate_hz: float | None = None, overrides=()):
+def fly_to_end(sim: BoostSimulation):
+    """Fly a fresh BoostSimulation in fast time to its end (no script, no recording); its
+    BoostResult. The compiled kernel goes in one batch, the reference's flight bit for bit
+    (tests/test_boost_kernel.py); under the python kernel, the reference `fly` itself.
+    `udoftt run boostNN` and a boost campaign's runs (sim_server/montecarlo/boost_flight.py)."""
+    if sim.kernel == "numba":
+        while not sim.ended:
+            sim.step_frames(1 << 30)
+        return sim.flight.res
+    from sim_server.boost import scenario as bs
+
+    return bs.run(sim.scenario)
+
+
+def served_boost(name_or_path: str, rate_hz: float | None = None, overrides=(),
+                 kernel_name: str | None = None):
     """(scenario face, BoostSimulation) for `udoftt serve boostNN` (and `run boostNN --script`);
     `overrides`: `--set KEY=VALUE` items on the scenario document (see boost_scenario)."""
     face, scn = boost_scenario(name_or_path, overrides, rate_hz)
-    return face, BoostSimulation(scn, frame_rate_hz=face.integration.frame_rate_hz)
+    return face, BoostSimulation(scn, frame_rate_hz=face.integration.frame_rate_hz,
+                                 kernel_name=kernel_name)

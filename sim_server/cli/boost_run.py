@@ -46,19 +46,12 @@ def run_boost(name_or_path: str, script_path: str | None = None, out: str | None
                 raise UserError(f"{script_path}:{c.line}: mode {c.mode}: a boost flies auto or "
                                 "manual (abort is a command of its own)")
     try:
-        from sim_server.boost.serving import served_boost
+        from sim_server.boost.serving import fly_to_end, served_boost
 
         face, sim = served_boost(name_or_path, overrides=overrides)
         scn = sim.scenario
-        if script is None and out is None and sim.kernel == "numba":
-            # the compiled kernel, in one batch: the reference's flight, bit for bit
-            # (tests/test_boost_kernel.py)
-            while not sim.ended:
-                sim.step_frames(1 << 30)
-            res = sim.flight.res
-            events = [(t, kind, text) for t, kind, text in res.events]
-        elif script is None and out is None:
-            res = bs.run(scn)
+        if script is None and out is None:
+            res = fly_to_end(sim)
             events = [(t, kind, text) for t, kind, text in res.events]
         else:
             res, events = _fly_core(face, sim, script, out, every_s)

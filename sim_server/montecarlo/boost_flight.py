@@ -1,6 +1,7 @@
 """One boost Monte Carlo run: load the boost scenario with the run's `--set` items and fly it
-in fast time exactly as `udoftt run boostNN --set ...` does (sim_server/boost/scenario.run),
-then reduce it to its insertion outcome.
+in fast time exactly as `udoftt run boostNN --set ...` does (sim_server/boost/serving.fly_to_end:
+the compiled kernel in one batch, or the reference under the python kernel), then reduce it to
+its insertion outcome.
 
 The outcome: the osculating a, e, i at cut-off and their errors from the target, the cut-off
 time and |V_go| there, the propellant left in the burning stage (its weight at cut-off less its
@@ -12,12 +13,14 @@ from __future__ import annotations
 import math
 
 
-def fly_boost(scenario: str, items: list[str]) -> dict:
+def fly_boost(scenario: str, items: list[str], kernel: str | None = None) -> dict:
+    """`kernel`: "python" or "numba" (None: the process's); both give the same bits."""
     from sim_server.boost import scenario as bs
-    from sim_server.boost.serving import boost_scenario
+    from sim_server.boost.serving import fly_to_end, served_boost
 
-    _face, scn = boost_scenario(scenario, items)
-    res = bs.run(scn)
+    _face, sim = served_boost(scenario, overrides=items, kernel_name=kernel)
+    scn = sim.scenario
+    res = fly_to_end(sim)
     out = {"end_reason": res.status, "end_detail": res.reason,
            "t_cutoff_s": res.t_cutoff, "vgo_cutoff_ft_s": res.vgo_cutoff,
            "max_qbar_psf": res.max_q[0], "a_ft": None, "e": None, "i_deg": None,

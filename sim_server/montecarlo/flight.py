@@ -26,7 +26,7 @@ def fly_run(scenario: str, items: list[str], index: int, sample_every_s: float =
 
         if vehicles.for_scenario(scenario) is vehicles.BOOST:
             from sim_server.montecarlo.boost_flight import fly_boost
-            return {"index": index, **fly_boost(scenario, items)}
+            return {"index": index, **fly_boost(scenario, items, kernel)}
         return {"index": index, **_fly(scenario, items, sample_every_s, trace_every_s, kernel)}
     except Exception as e:                       # noqa: BLE001 - recorded, the campaign goes on
         reason = getattr(e, "message", None) or str(e)
