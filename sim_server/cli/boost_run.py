@@ -9,12 +9,11 @@ def run_boost_args(args) -> int:
     """`udoftt run` for a boost scenario (sim_server/vehicles.py)."""
     from sim_server.cli.errors import UserError
 
-    if args.dt is not None:
-        raise UserError(f"{args.scenario}: a boost scenario takes no --dt; use "
-                        "--set integration.dt=\"0.005 s\"")
     if args.every <= 0 or not math.isfinite(args.every):
         raise UserError(f"--every: expected a positive number of seconds, got {args.every}")
-    return run_boost(args.scenario, getattr(args, "script", None), args.out, args.every, args.set)
+    from sim_server.cli.run_cmd import step_override
+    return run_boost(args.scenario, getattr(args, "script", None), args.out, args.every,
+                     list(args.set) + step_override(args.dt))
 
 
 def run_boost(name_or_path: str, script_path: str | None = None, out: str | None = None,

@@ -9,13 +9,11 @@ import time
 def run_mission_args(args) -> int:
     """`udoftt run` for a mission scenario (sim_server/vehicles.py)."""
     from sim_server.cli.errors import UserError
+    from sim_server.cli.run_cmd import step_override
     from sim_server.cli.run_outputs import fly_to_outputs
     from sim_server.mission.scenario import MissionScenarioError
     from sim_server.mission.serving import served_mission
 
-    if args.dt is not None:
-        raise UserError(f"{args.scenario}: a mission takes no --dt; use "
-                        "--set integration.dt=\"0.005 s\"")
     if args.every <= 0 or not math.isfinite(args.every):
         raise UserError(f"--every: expected a positive number of seconds, got {args.every}")
     out = args.out
@@ -29,7 +27,7 @@ def run_mission_args(args) -> int:
         except ScriptError as e:
             raise UserError(str(e)) from None
     try:
-        face, sim = served_mission(args.scenario, args.set)
+        face, sim = served_mission(args.scenario, list(args.set) + step_override(args.dt))
     except MissionScenarioError as e:
         raise UserError(str(e)) from None
     from sim_server import schema

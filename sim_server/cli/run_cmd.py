@@ -96,6 +96,18 @@ def dt_overrides(scenario: str, overrides, dt: float | None) -> list[str]:
     return items
 
 
+def step_override(dt: float | None) -> list[str]:
+    """`--dt S` as the `--set` item it stands for on a vehicle with a fixed frame rate (the
+    boost, a mission): the integration step alone; the scenario's loader checks its range."""
+    from sim_server.cli.errors import UserError
+
+    if dt is None:
+        return []
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise UserError(f"--dt: expected a positive number of seconds, got {dt}")
+    return [f'integration.dt="{dt!r} s"']
+
+
 def run(args) -> int:
     from sim_server import vehicles
 
