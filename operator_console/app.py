@@ -10,11 +10,13 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from operator_console.pilot import Increments, Pilot
+from operator_console.pilot import BurnSetting, Increments, Pilot
 from operator_console.status_line import StatusDisplay, format_status
 from sim_server.event_text import SlipSummary, describe_event
 
 TICK_S = 0.02
+KEYS_HELP = ("arrows alpha/bank, [ ] sideslip, space wings level, m mode, X abort, b burn, "
+             "p pause, +/- speed, r reset, q quit, ? help")
 END_EVENT_WAIT_S = 1.0      # at the end, how long an exiting console waits for the end's event
 
 
@@ -25,6 +27,7 @@ class Options:
     keyboard: str | None = None     # None | "window" | "terminal"
     mapping: object = None          # operator_console.mapping.Mapping
     increments: Increments = Increments()
+    burn: BurnSetting = BurnSetting()   # what the burn key (b) or a burn button sends
     exit_at_end: bool | None = None  # default: scripted-only consoles exit at the end
 
 
@@ -38,7 +41,7 @@ class Console:
         self.link = link
         self.opts = opts
         self.display = display or StatusDisplay()
-        self.pilot = Pilot(link, self.display, link.origin, opts.increments)
+        self.pilot = Pilot(link, self.display, link.origin, opts.increments, opts.burn)
         self.player = (ScriptPlayer(opts.script, link, self.display, link.origin, opts.resume)
                        if opts.script is not None else None)
         self.terminal = terminal
@@ -129,8 +132,7 @@ class Console:
         line = format_status(link.state, last, connected=self.gone_since is None)
         self.display.status(line)
         if self.window is not None:
-            self.window.draw([line[:150], line[150:300], "keys: arrows alpha/bank, [ ] sideslip, "
-                              "space wings level, p pause, +/- speed, r reset, q quit, ? help"])
+            self.window.draw([line[:150], line[150:300], KEYS_HELP])
         if self.pilot.quit:
             return False
         if self.player is not None and self.player.denied and self.exit_at_end:
@@ -151,8 +153,7 @@ class Console:
 
     def run(self) -> int:
         if self.opts.keyboard is not None:
-            self.display.message("keyboard: arrows alpha/bank, [ ] sideslip, space wings level, "
-                                 "m mode, X abort, p pause, +/- speed, r reset, q quit, ? help")
+            self.display.message(f"keyboard: {KEYS_HELP}")
         nxt = time.monotonic()
         while self.tick():
             nxt += TICK_S

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 KEY_NAMES = {"alpha_up": "Up", "alpha_down": "Down", "bank_left": "Left",
              "bank_right": "Right", "beta_left": "[", "beta_right": "]", "wings_level": "space",
-             "mode": "m", "abort": "X (shift)", "pause": "p", "faster": "+", "slower": "-",
+             "mode": "m", "abort": "X (shift)", "burn": "b", "pause": "p", "faster": "+", "slower": "-",
              "reset": "r", "quit": "q / Esc", "help": "?"}
 
 
@@ -15,7 +15,7 @@ def key_actions(pygame) -> dict:
     return {k.K_UP: "alpha_up", k.K_DOWN: "alpha_down", k.K_LEFT: "bank_left",
             k.K_RIGHT: "bank_right", k.K_LEFTBRACKET: "beta_left",
             k.K_RIGHTBRACKET: "beta_right", k.K_SPACE: "wings_level", k.K_m: "mode",
-            k.K_p: "pause",
+            k.K_b: "burn", k.K_p: "pause",
             k.K_PLUS: "faster", k.K_EQUALS: "faster", k.K_KP_PLUS: "faster",
             k.K_MINUS: "slower", k.K_KP_MINUS: "slower", k.K_r: "reset", k.K_q: "quit",
             k.K_ESCAPE: "quit", k.K_QUESTION: "help", k.K_h: "help"}

@@ -18,7 +18,8 @@ of range are errors naming the file and the key path.
     invert = true
 
     [buttons]
-    wings_level = 0          # also: mode (take over / hand back), abort, pause, reset, faster, slower
+    wings_level = 0          # also: mode (take over / hand back), abort, burn (the console's
+                             # retro-burn), pause, reset, faster, slower
 
     [options]
     send_rate = "10 Hz"      # at most this many commands a second per axis
@@ -33,7 +34,7 @@ from sim_server import schema
 from sim_server.units import QuantityError, parse_quantity
 
 AXIS_COMMANDS = ("bank", "alpha", "beta")
-BUTTON_ACTIONS = ("wings_level", "mode", "abort", "pause", "reset", "faster", "slower")
+BUTTON_ACTIONS = ("wings_level", "mode", "abort", "burn", "pause", "reset", "faster", "slower")
 _AXIS_KEYS = ("axis", "mode", "center", "range", "rate", "deadzone", "expo", "invert")
 _DEFAULT_CENTER_DEG = {"bank": 0.0, "alpha": 15.0, "beta": 0.0}
 _DEFAULT_RANGE_DEG = {"bank": 60.0, "alpha": 10.0, "beta": 5.0}

@@ -11,6 +11,7 @@ import os
 from dataclasses import dataclass
 
 from sim_server import schema
+from sim_server.scenario.model import STANDARD_GRAVITY_FT_S2
 
 SPEEDS = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, "max")
 
@@ -24,6 +25,8 @@ ACTIONS = {
     "wings_level": "bank to 0 deg",
     "mode": "take over / hand back: re-entry manual <-> gamma_hold, boost auto <-> manual",
     "abort": "abort (boost: thrust cut for good; re-entry: end the run)",
+    "burn": "retro-burn: the console's delta-V at its acceleration, along minus the inertial "
+            "velocity (a mission's coast phases; refused elsewhere)",
     "pause": "pause / resume",
     "faster": "speed up (0.1 .. 100x, max)",
     "slower": "speed down",
@@ -40,17 +43,27 @@ class Increments:
     beta_deg: float = 0.5
 
 
+@dataclass(frozen=True)
+class BurnSetting:
+    """What the burn key sends (`udoftt console --burn-delta-v/--burn-accel`): by default
+    mission01's de-orbit burn, 3,500 ft/s at 1 g."""
+    delta_v_ft_s: float = 3500.0
+    accel_ft_s2: float = STANDARD_GRAVITY_FT_S2
+
+
 def help_lines(keys: dict) -> list[str]:
     """keys: action -> key names, e.g. {"alpha_up": "Up"}."""
     return [f"  {keys.get(a, '-'):>10}  {text}" for a, text in ACTIONS.items() if a in keys]
 
 
 class Pilot:
-    def __init__(self, link, display, origin: str, increments: Increments = Increments()):
+    def __init__(self, link, display, origin: str, increments: Increments = Increments(),
+                 burn: BurnSetting = BurnSetting()):
         self.link = link
         self.display = display
         self.origin = origin
         self.inc = increments
+        self.burn = burn
         self._ids = itertools.count(1)
         self._tag = f"{os.getpid():x}"
         self.last = ""               # "bank step +5 deg: accepted at frame 1234", for the status line
@@ -74,6 +87,10 @@ class Pilot:
                 msg["rate_deg_s"] = float(rate_deg_s)
         elif kind == "mode":
             msg["mode"] = mode
+        elif kind == "burn":
+            msg["op"] = op
+            msg["delta_v_ft_s"] = float(self.burn.delta_v_ft_s)
+            msg["accel_ft_s2"] = float(self.burn.accel_ft_s2)
         label = label or _label(msg)
         if self.link.server_alive is False:
             self.last = f"{label}: not sent (server gone)"
@@ -124,6 +141,8 @@ class Pilot:
             self.send("mode", mode=next_mode(self.link.state or {}))
         elif action == "abort":
             self.send("abort")
+        elif action == "burn":
+            self.send("burn", "retrograde")
         elif action == "pause":
             st = self.link.state or {}
             self.control("resume" if st.get("run_state") == "paused" else "pause")
@@ -141,9 +160,10 @@ class Pilot:
 
 def next_mode(state: dict) -> str:
     """The guidance mode the mode key switches to, from the latest state frame: a boost's
-    frames carry its `phase` (schema.BOOST_STATE_FIELDS)."""
+    frames carry its `phase` (schema.BOOST_STATE_FIELDS); a mission's carry the phase's core
+    in `phase_core` (and the mission phase's name in `phase`)."""
     cur = state.get("guidance_mode", "")
-    if "phase" in state:
+    if state.get("phase_core", "boost" if "phase" in state else "glider") == "boost":
         return "manual" if cur == "auto" else "auto"
     return "gamma_hold" if cur == "manual" else "manual"
 
@@ -158,6 +178,9 @@ def _label(msg: dict) -> str:
         return text
     if kind == "mode":
         return f"mode {msg['mode']}"
+    if kind == "burn":
+        return (f"burn {msg['op']} {msg['delta_v_ft_s']:g} ft/s at "
+                f"{msg['accel_ft_s2'] / STANDARD_GRAVITY_FT_S2:g} g")
     return kind
 
 

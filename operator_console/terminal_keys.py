@@ -17,13 +17,13 @@ SINGLE = {b" ": "SPACE", b"\r": "ENTER", b"\n": "ENTER", b"\x03": "CTRL_C", b"\x
 KEY_ACTIONS = {
     "UP": "alpha_up", "DOWN": "alpha_down", "LEFT": "bank_left", "RIGHT": "bank_right",
     "[": "beta_left", "]": "beta_right", "SPACE": "wings_level", "m": "mode", "X": "abort",
-    "p": "pause",
+    "b": "burn", "p": "pause",
     "+": "faster", "=": "faster", "-": "slower", "_": "slower", "r": "reset",
     "q": "quit", "CTRL_C": "quit", "CTRL_D": "quit", "?": "help", "h": "help",
 }
 KEY_NAMES = {"alpha_up": "Up", "alpha_down": "Down", "bank_left": "Left",
              "bank_right": "Right", "beta_left": "[", "beta_right": "]", "wings_level": "space",
-             "mode": "m", "abort": "X", "pause": "p", "faster": "+", "slower": "-", "reset": "r",
+             "mode": "m", "abort": "X", "burn": "b", "pause": "p", "faster": "+", "slower": "-", "reset": "r",
              "quit": "q", "help": "?"}
 
 

@@ -5,10 +5,40 @@ console and the demo word an event the same way.
 """
 from __future__ import annotations
 
+import math
+
+# a mission's own events (docs/model/missions.md), worded by mission_event_text
+MISSION_EVENTS = ("phase", "handover", "burn_start", "burn_end", "burn_refused",
+                  "entry_interface")
 SHOWN = ("first_altitude_minimum", "first_altitude_maximum", "command_applied",
          "paused", "resumed", "reset", "restored", "speed", "end", "limit_heating",
          "limit_qbar", "limit_load_factor", "mach_floor", "staging", "perigee_radius_reached",
-         "orbit_achieved", "out_of_fuel", "guidance_mode", "abort")
+         "orbit_achieved", "out_of_fuel", "guidance_mode", "abort", "cutoff") + MISSION_EVENTS
+
+
+def mission_event_text(kind: str, d: dict) -> str:
+    """The words of a mission event's data (`udoftt run mission01`'s table, the console and
+    the server's terminal)."""
+    if kind == "phase":
+        return f"{d.get('phase')} ({d.get('core')}; ends on {d.get('ends_on')})"
+    if kind == "handover":
+        r, v = d.get("pos_eci_ft") or (0.0,), d.get("vel_eci_ft_s") or (0.0,)
+        return (f"{d.get('from')} -> {d.get('to')} on {d.get('reason')}: |r| "
+                f"{math.sqrt(sum(c * c for c in r)):,.0f} ft, |V| "
+                f"{math.sqrt(sum(c * c for c in v)):,.1f} ft/s")
+    if kind == "burn_start":
+        return (f"{float(d.get('delta_v_ft_s', 0.0)):,.1f} ft/s {d.get('direction')} at "
+                f"{float(d.get('accel_ft_s2', 0.0)):.2f} ft/s^2 "
+                f"({float(d.get('duration_s', 0.0)):.2f} s)")
+    if kind == "burn_end":
+        return (f"{float(d.get('delta_v_ft_s', 0.0)):,.1f} ft/s delivered in "
+                f"{d.get('steps')} steps")
+    if kind == "burn_refused":
+        return f"{d.get('reason')} [{d.get('id', '')}]"
+    if kind == "entry_interface":
+        return (f"{float(d.get('alt_ft', 0.0)):,.0f} ft, gamma "
+                f"{float(d.get('gamma_deg', 0.0)):+.3f} deg")
+    raise KeyError(kind)
 
 SLIP_EVERY_S = 5.0
 """A live slip summary comes at most this often."""
@@ -21,12 +51,16 @@ def describe_event(e: dict) -> str | None:
         return None
     d = e.get("data") if isinstance(e.get("data"), dict) else {}
     at = f"t {float(e.get('t_s', 0.0)):.2f} s, frame {e.get('frame')}"
+    if kind in MISSION_EVENTS:
+        return f"{kind.replace('_', ' ')} ({at}): {mission_event_text(kind, d)}"
     if kind == "command_applied":
         what = d.get("kind", "?")
         if what in ("alpha", "beta", "bank"):
             what += f" {d.get('op')} {float(d.get('value_deg', 0.0)):g} deg"
         elif what == "mode":
             what += f" {d.get('mode')}"
+        elif what == "burn":
+            what += f" {d.get('op')}"
         return f"applied ({at}): {what} by {d.get('origin') or '?'} [{d.get('id', '')}]"
     if kind in ("first_altitude_minimum", "first_altitude_maximum"):
         return f"{kind.replace('_', ' ')} ({at}): h {float(d.get('alt_ft', 0.0)):,.0f} ft"

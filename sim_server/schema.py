@@ -239,7 +239,8 @@ EVENT_KINDS = {
                   "acceleration in `mode` as delta_v_ft_s=...;accel_ft_s2=... (exact floats)",
     "burn_end": "mission: the burn has delivered its delta-V (delta_v_ft_s, steps)",
     "burn_refused": "mission: a burn command due now cannot start (reason: the boost phase, "
-                    "or a burn under way)",
+                    "a burn under way, or a phase in the atmosphere: a burn starts in a coast "
+                    "phase)",
     "entry_interface": "mission: the first step below the entry interface (alt_ft, ...)",
     "recording_failed": "the session file could not be written (data.error, data.path): "
                         "recording is off, the flight goes on, the server exits 3 at the end",

@@ -41,6 +41,11 @@ def add_parser(sub) -> None:
                    help="bank increment of the left/right keys (default 5 deg)")
     p.add_argument("--beta-step", type=float, default=0.5, metavar="DEG",
                    help="sideslip increment of the [ ] keys (default 0.5 deg)")
+    p.add_argument("--burn-delta-v", default="3500 ft/s", metavar="DV",
+                   help="the burn key's (b) delta-V, e.g. \"3500 ft/s\" or \"1 km/s\" (default "
+                   "3500 ft/s): a retrograde retro-burn in a mission's coast phases")
+    p.add_argument("--burn-accel", default="1 g", metavar="A",
+                   help="the burn key's acceleration, e.g. \"1 g\" or \"32.2 ft/s^2\" (default 1 g)")
     p.add_argument("--wait", type=float, default=5.0, metavar="S",
                    help="how long to look for the server at start (default 5 s)")
     add_client_options(p)
@@ -52,6 +57,30 @@ def _check_increment(name: str, x: float, kind: str):
     lo, hi = schema.COMMAND_RANGES_DEG[kind]
     if not (math.isfinite(x) and 0.0 < x <= hi - lo):
         raise UserError(f"--{name}: expected 0 < DEG <= {hi - lo:g}, got {x:g}")
+
+
+def _burn_setting(args):
+    """--burn-delta-v and --burn-accel, in the wire protocol's ranges (exit 2 otherwise)."""
+    from operator_console.pilot import BurnSetting
+    from sim_server.cli.errors import UserError
+    from sim_server.scenario.model import STANDARD_GRAVITY_FT_S2
+    from sim_server.units import QuantityError, parse_quantity
+
+    try:
+        dv = parse_quantity(args.burn_delta_v, "speed")
+    except QuantityError as e:
+        raise UserError(f"--burn-delta-v: {e}") from None
+    try:
+        acc = parse_quantity(args.burn_accel, "acceleration")
+    except QuantityError as e:
+        raise UserError(f"--burn-accel: {e}") from None
+    if not 0.0 < dv <= schema.BURN_MAX_DELTA_V_FT_S:
+        raise UserError(f"--burn-delta-v: {dv:g} ft/s is outside 0 < dV <= "
+                        f"{schema.BURN_MAX_DELTA_V_FT_S:g} ft/s")
+    if not 0.0 < acc <= schema.BURN_MAX_ACCEL_G * STANDARD_GRAVITY_FT_S2:
+        raise UserError(f"--burn-accel: {acc:g} ft/s^2 is outside 0 < a <= "
+                        f"{schema.BURN_MAX_ACCEL_G:g} g")
+    return BurnSetting(dv, acc)
 
 
 def console(args) -> int:
@@ -71,6 +100,7 @@ def console(args) -> int:
     _check_increment("alpha-step", args.alpha_step, "alpha")
     _check_increment("bank-step", args.bank_step, "bank")
     _check_increment("beta-step", args.beta_step, "beta")
+    burn = _burn_setting(args)
     if not (math.isfinite(args.wait) and 0.0 <= args.wait <= 3600.0):
         raise UserError(f"--wait: expected 0..3600 s, got {args.wait:g}")
     if args.resume and not args.script:
@@ -113,7 +143,8 @@ def console(args) -> int:
     except ConsoleError as e:
         raise UserError(str(e), e.code) from None
     opts = Options(script=script, resume=args.resume, keyboard=keyboard, mapping=mapping,
-                   increments=Increments(args.alpha_step, args.bank_step, args.beta_step))
+                   increments=Increments(args.alpha_step, args.bank_step, args.beta_step),
+                   burn=burn)
     try:
         if keyboard == "terminal":
             from operator_console.terminal_keys import RawTerminal, TerminalInput

@@ -55,20 +55,12 @@ def run_mission_args(args) -> int:
 
 def describe(ev) -> str | None:
     """One line of a mission event (None: not printed)."""
+    from sim_server.event_text import MISSION_EVENTS, mission_event_text
+
     d = ev.data or {}
     k = ev.kind
-    if k == "phase":
-        return f"{d['phase']} ({d['core']}; ends on {d['ends_on']})"
-    if k == "handover":
-        r, v = d["pos_eci_ft"], d["vel_eci_ft_s"]
-        return (f"{d['from']} -> {d['to']} on {d['reason']}: |r| "
-                f"{math.sqrt(sum(c * c for c in r)):,.0f} ft, |V| "
-                f"{math.sqrt(sum(c * c for c in v)):,.1f} ft/s")
-    if k == "burn_start":
-        return (f"{d['delta_v_ft_s']:,.1f} ft/s {d['direction']} at {d['accel_ft_s2']:.2f} "
-                f"ft/s^2 ({d['duration_s']:.2f} s)")
-    if k == "burn_end":
-        return f"{d['delta_v_ft_s']:,.1f} ft/s delivered in {d['steps']} steps"
+    if k in MISSION_EVENTS:
+        return mission_event_text(k, d)
     if k == "command_applied":
         return f"{d.get('kind')} {d.get('mode') or d.get('op')} ({d.get('origin') or 'script'})"
     if k == "end":
@@ -82,6 +74,4 @@ def describe(ev) -> str | None:
         return s
     if k in ("first_altitude_minimum", "first_altitude_maximum"):
         return f"{d.get('alt_ft', 0):,.0f} ft, {d.get('v_rel_ft_s', 0):,.0f} ft/s"
-    if k == "entry_interface":
-        return f"{d.get('alt_ft', 0):,.0f} ft, gamma {d.get('gamma_deg', 0):+.3f} deg"
     return str(d.get("detail", "")) if "detail" in d else ""

@@ -189,6 +189,12 @@ class MissionSimulation(CommandQueue):
         self._after_sub()
         return rec
 
+    @property
+    def glider_limits_now(self) -> bool:
+        """The server's heating, dynamic-pressure and load-factor limit events (the glider's
+        h-V limits, docs/model/reentry.md 11.1) apply while a glider phase flies."""
+        return self.phase.core == "glider"
+
     # the server asks before it accepts a burn for the current frame
     TAKES_BURNS = True
 
@@ -199,6 +205,11 @@ class MissionSimulation(CommandQueue):
                     "a burn starts in a glider phase")
         if self.burn is not None:
             return "burn: a burn is already under way"
+        if self.phase.atmosphere != "vacuum":
+            # a retro-burn is a coast phase's manoeuvre (docs/model/missions.md 4): in the air
+            # the glider's drag, not a rocket, is the model's only decelerator
+            return (f"burn: the {self.phase.name} phase flies in the atmosphere; a burn "
+                    "starts in a coast phase (a glider phase in vacuum)")
         return None
 
     def _burn_command(self, op, mode, id, origin):

@@ -571,7 +571,7 @@ class Server:
 
     def _check_limits(self, values: tuple) -> None:
         """values: this frame's (heating, qbar, load factor), each None where absent."""
-        if not self._glider_limits:
+        if not (self._glider_limits or getattr(self.sim, "glider_limits_now", False)):
             return                # the h-V diagram's limits (docs/model/reentry.md 11.1) are the glider's
         for kind, value, limit in zip(_LIMIT_KINDS, values, _LIMIT_VALUES):
             if value is None:
