@@ -10,6 +10,8 @@
   worker, against JSBSim's `ball` script stepped in this process (goal >= 5x);
 - parallel efficiency: wall on 1 worker / (2 x wall on 2 workers), the same `--subset` runs
   (goal >= 0.9);
+- the cost of sampling: CPU ms a run in this process with the samples taken inside the
+  compiled loop (the campaign's path) against taken from Python (the earlier path);
 - dask overhead per run: the same subset through a dask LocalCluster (2 worker processes, one
   thread each, loopback) minus the local pool, per run; the cluster's start-up and warm-up
   (import and kernel load in each worker) are printed apart, once, and the round trip of an
@@ -79,6 +81,30 @@ def campaign(runs: int, executor, folder: str):
     return wall, sum(r["steps"] for r in done.values()), done
 
 
+def sampling_cost(folder: str, n: int = 8) -> tuple[float, float]:
+    """CPU ms a run, in this process, of the same n dispersed Case III runs with the samples
+    taken inside the compiled frame loop (the campaign's path) and taken from Python at every
+    sample boundary (fast_time.fly, the reference): CPU time, so less at the mercy of load."""
+    from sim_server.cli.run_cmd import dt_overrides
+    from sim_server.montecarlo import flight
+    from sim_server.montecarlo.dispersions import load_dispersions
+
+    path = os.path.join(folder, "disp_cost.toml")
+    with open(path, "w") as fh:
+        fh.write(DISPERSIONS)
+    disp = load_dispersions(path, "case3")
+    base = list(dt_overrides("case3", (), 0.1))
+    items = [base + disp.set_items(disp.draw(2026, i)) for i in range(n)]
+    flight._fly("case3", items[0], 1.0, 10.0, None)          # load the kernels first
+    cost = []
+    for in_kernel in (True, False):
+        t0 = time.process_time()
+        for it in items:
+            flight._fly("case3", it, 1.0, 10.0, None, sample_in_kernel=in_kernel)
+        cost.append((time.process_time() - t0) / n * 1000.0)
+    return cost[0], cost[1]
+
+
 def _tiny_task(i: int) -> int:
     return i
 
@@ -143,6 +169,9 @@ def main() -> None:
     print(f"bench_montecarlo: Case III, dt 0.1 s, to 100,000 ft; {os.cpu_count()} CPUs, load "
           f"average {load[0]:.1f} at the start (a shared machine: figures are noisy, the ratios "
           "are from this one run)")
+    c_in, c_py = sampling_cost(folder)
+    print(f"  CPU a run, one process: samples in the compiled loop {c_in:.1f} ms, from Python "
+          f"{c_py:.1f} ms ({c_py / c_in:.2f}x)")
     n_sub = a.subset + 1
     walls, res, rtt = {}, {}, {}
     for k in (1, 2):
