@@ -6,7 +6,9 @@ start-up costs.
 
 Each repeat measures, alternating so machine noise hits all alike: Case III at dt 0.01 s
 (one step per frame) under the compiled kernel frame by frame (`step_frame`, what the server
-and replay do), under the compiled kernel in fast-time batches (`step_frames`, what `udoftt run`
+and replay do), frame by frame with each frame observed and its state frame packed (`served`:
+what serve does at 1x with the state published every frame, without the Zenoh put), under
+the compiled kernel in fast-time batches (`step_frames`, what `udoftt run`
 does between samples), under the Python reference kernel (a shorter run); boost01 (one step
 per frame, lift-off to cut-off) the same three ways (the reference: `BoostFlight.step`, the
 first 20 s); a NESC case (the rigid body; nesc08 by default: WGS-84, J2, US 1976, the wind
@@ -76,6 +78,22 @@ def _steps_per_s(sc, kernel_name: str, batch: bool, min_wall_s: float) -> float:
     return steps / wall
 
 
+def bench_served(sim_seconds: float) -> float:
+    """Case III as `udoftt serve` serves a frame at 1x with the state published every frame
+    (numba): step the frame, observe it and pack the state frame's bytes (the compiled served
+    frame, docs/kernel.md), no Zenoh; frames (= steps) per second."""
+    from sim_server.server.loop import Server
+    from sim_server.simulation import Simulation
+
+    sc = _case3(sim_seconds)
+    srv = Server(sc, None, sim=Simulation(sc, "numba"), record=False, log=lambda *a: None)
+    sim, pack = srv.sim, srv._observe_and_pack
+    t0 = time.perf_counter()
+    while sim.step_frame():
+        pack()
+    return sim.step_index / (time.perf_counter() - t0)
+
+
 def bench_boost(sim_seconds: float, kernel_name: str, batch: bool) -> float:
     """boost01 at one step per frame (as case3) for sim_seconds, or to cut-off if sooner."""
     from sim_server.boost.scenario import load
@@ -136,7 +154,9 @@ def main() -> None:
     bench_boost(1.0, "numba", False)
     bench_core(a.nesc, "numba", False, 0.1, 0.0)
     bench_core("s5", "numba", False, 0.1, 0.0)
-    rows: dict[str, list[float]] = {"case3 numba per frame": [], "case3 numba batched": [],
+    bench_served(1.0)
+    rows: dict[str, list[float]] = {"case3 numba per frame": [], "case3 numba served": [],
+                                    "case3 numba batched": [],
                                     "case3 python reference": [], "boost01 numba per frame": [],
                                     "boost01 numba batched": [], "boost01 python reference": [],
                                     f"{a.nesc} numba per frame": [], f"{a.nesc} numba batched": [],
@@ -146,6 +166,7 @@ def main() -> None:
         rows["jsbsim ball"] = []
     for i in range(a.repeats):
         rows["case3 numba per frame"].append(bench_case3(a.seconds, "numba", False))
+        rows["case3 numba served"].append(bench_served(a.seconds))
         rows["case3 numba batched"].append(bench_case3(a.seconds, "numba", True))
         rows["case3 python reference"].append(bench_case3(min(a.seconds, 40.0), "python", False))
         rows["boost01 numba per frame"].append(bench_boost(a.boost_seconds, "numba", False))

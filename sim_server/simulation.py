@@ -15,7 +15,7 @@ from sim_server.command_queue import CommandQueue
 from sim_server.commands import AXES, AppliedCommand, CommandState, PendingCommand
 from sim_server.dynamics import initial, production, report12, rigid_body
 from sim_server.guidance import gamma_hold_bank
-from sim_server.outputs import (OBSERVED_FIELDS, OBSERVED_OFFSET, derived_outputs,
+from sim_server.outputs import (N_OBSERVED, OBSERVED_FIELDS, OBSERVED_OFFSET, derived_outputs,
                                 observe_constants, outputs_dict)
 
 # a Monte Carlo run's look at each sample (Simulation.peak_sample)
@@ -71,6 +71,14 @@ class Simulation(CommandQueue):
     # `observe` gives them as one vector: the production glider; None for the others
     observed_fields = None
     _obs_fn = None
+    # the served frame (sim_server/kernel/served_frame.py), compiled kernel only: one direct
+    # call per frame; _kclean: nothing in Python (state, commands, ramps) changed since that
+    # call, so the next frame needs no sync; _obs_ready: its observation is this boundary's
+    _kone = None
+    _kobs = None
+    _kclean = False
+    _obs_ready = False
+    _observing = False
 
     @property
     def y(self) -> list:
@@ -86,6 +94,7 @@ class Simulation(CommandQueue):
     def y(self, value: list) -> None:
         self._y = value
         self._y_stale = False
+        self._kclean = self._obs_ready = False
 
     def __init__(self, scenario: Scenario, kernel_name: str | None = None,
                  planet: Planet | None = None):
@@ -136,41 +145,46 @@ class Simulation(CommandQueue):
         sc = self.scenario
         prm = production.production_params(sc.model, sc.vehicle, sc.controller, self.planet)
         self._prm = prm
-        self._setup_kernel(name, frame_parts.layout(glider_frame.N_Y), glider_frame.glider_frame,
-                           prm, sc.vehicle.mach_floor, self.planet.a_ft)
+        from sim_server.kernel import glider_observe, served_frame
+
         # the published quantities as one vector (sim_server/kernel/glider_observe.py)
-        from sim_server.kernel import glider_observe
         kc = observe_constants(sc, sc.initial.latitude_rad, sc.initial.longitude_rad,
                                self.planet.a_ft)
-        self._obs_py, self._kc = glider_observe.glider_observe, kc
+        self._setup_kernel(name, frame_parts.layout(glider_frame.N_Y), glider_frame.glider_frame,
+                           served_frame.glider_served_frame, prm, sc.vehicle.mach_floor,
+                           self.planet.a_ft, kc, N_OBSERVED)
+        self._obs_py = glider_observe.glider_observe
         if self.kernel == "numba":
-            import numpy as np
-
             self._obs_fn = kernel.compile(glider_observe.observe_state)
-            self._kc = np.array(kc, dtype=np.float64)
+            self._kobs = kernel.entry_point(kernel.compile(served_frame.glider_served_observe),
+                                      self._kargs)
         self.observed_fields = OBSERVED_FIELDS
 
     def _setup_rigid_kernel(self, name: str) -> None:
-        from sim_server.kernel import frame_parts, rigid_frame
+        from sim_server.kernel import frame_parts, rigid_frame, served_frame
 
         sc = self.scenario
         self._setup_kernel(name, frame_parts.layout(rigid_frame.N_Y), rigid_frame.rigid_frame,
+                           served_frame.rigid_served_frame,
                            rigid_body.rigid_params(sc.model, sc.vehicle), None,
                            sc.model.radius_ft)
 
     def _setup_report12_kernel(self, name: str) -> None:
-        from sim_server.kernel import frame_parts, report12_frame
+        from sim_server.kernel import frame_parts, report12_frame, served_frame
 
         sc = self.scenario
         self._setup_kernel(name, frame_parts.layout(report12_frame.N_Y),
-                           report12_frame.report12_frame,
+                           report12_frame.report12_frame, served_frame.report12_served_frame,
                            report12.report12_params(sc.model, sc.vehicle, sc.controller),
                            sc.vehicle.mach_floor, self.planet.a_ft)
 
-    def _setup_kernel(self, name: str, gf, frame_fn, prm, mach_floor, radius_ft) -> None:
+    def _setup_kernel(self, name: str, gf, frame_fn, served_fn, prm, mach_floor, radius_ft,
+                      kc=(), n_obs: int = 0) -> None:
         """Step in the frame kernel `frame_fn` (gf: its state layout and flags), compiled with
-        numba when `name` is "numba"; mach_floor: the Mach floor event's, None for none;
-        radius_ft: the glider kernel's sphere radius."""
+        numba when `name` is "numba", one frame at a time through `served_fn`
+        (sim_server/kernel/served_frame.py); mach_floor: the Mach floor event's, None for
+        none; radius_ft: the glider kernel's sphere radius; kc: the observe constants of
+        a core that observes n_obs values in its kernel."""
         sc = self.scenario
         fp = [0.0] * gf.N_FP
         (fp[gf.F_DT], fp[gf.F_HAS_FINE], fp[gf.F_FINE_DT], fp[gf.F_K_FINE],
@@ -188,16 +202,30 @@ class Simulation(CommandQueue):
         if name == "numba":
             import numpy as np
 
+            from sim_server.kernel import served_frame as sf
+
             self._kfn = kernel.compile(frame_fn)
-            self._st = np.zeros(gf.N_ST)
-            self._kprm = np.array(prm, dtype=np.float64)
-            self._kfp = np.array(fp, dtype=np.float64)
+            # the served frame's arrays: the state vector and the kernel's constants are views
+            # of them, so every kernel call sees the same numbers
+            self._w = np.zeros(sf.work_size(n_obs))
+            self._c = np.array(sf.constants(fp, self.steps_per_frame, n_obs, kc, prm),
+                               dtype=np.float64)
+            self._b = np.zeros(0, dtype=np.uint8)       # the frame buffer (attach_frame_codec)
+            self._st = self._w[:gf.N_ST]
+            self._kfp = self._c[:gf.N_FP]
+            kc_at, prm_at = int(self._c[sf.C_KC_AT]), int(self._c[sf.C_PRM_AT])
+            self._kc = self._c[kc_at:prm_at]
+            self._kprm = self._c[prm_at:]
+            self._obs = self._w[sf.W_OBS:]
+            self._kargs = (self._w, self._c, self._b)
+            self._kone = kernel.entry_point(kernel.compile(served_fn), self._kargs)
             self._to_list = np.ndarray.tolist
             self._y_view = self._st[gf.Y:gf.Y + gf.N_Y]
         else:
             self._kfn = frame_fn
             self._st = [0.0] * gf.N_ST
             self._kprm = prm
+            self._kc = kc
             self._kfp = tuple(fp)
             self._to_list = list
             self._y_view = _ListView(self._st, gf.Y, gf.N_Y)
@@ -298,6 +326,7 @@ class Simulation(CommandQueue):
             raise ValueError(f"unknown re-entry guidance mode {mode!r} (expected "
                              f"{', '.join(self.GUIDANCE_MODES)})")
         rec = AppliedCommand(self.frame, kind, op, value_rad, rate_rad_s, mode, id, origin)
+        self._kclean = self._obs_ready = False
         if kind == "abort":
             self._end("abort", {"origin": origin, "id": id})
         else:
@@ -331,6 +360,7 @@ class Simulation(CommandQueue):
                                bank_now_rad=self.cmd.bank_rad)
         self.cmd.ramps.pop("bank", None)
         self.cmd.bank_rad = bank
+        self._kclean = self._obs_ready = False
 
     def schedule_on_event(self, event: str, command: PendingCommand) -> None:
         """Queue a command for the frame boundary after `event` is detected, exactly as a
@@ -361,7 +391,19 @@ class Simulation(CommandQueue):
         """Advance one frame. Returns False once the run has ended (nothing more steps)."""
         if self.ended:
             return False
-        self._kernel_frame()
+        if self._kclean:
+            # the common case: one direct call of the compiled served frame (nothing changed
+            # in Python since the last frame, no ramp moving), which also observes the
+            # boundary when a frame buffer is attached
+            flags = self._kone(*self._kargs)
+            if flags == 0:
+                self.step_index += self.steps_per_frame
+                self._y_stale = True          # y stays in the kernel's vector until read
+                self._obs_ready = self._observing
+            else:
+                self._kernel_after(flags, self.step_index + self.steps_per_frame, False)
+        else:
+            self._kernel_frame()
         self.frame = frame = -(-self.step_index // self.steps_per_frame)
         # the new boundary: commands due at this frame take effect before the next step, so
         # state frame k already shows the commands in force from k on (the test first: this
@@ -439,20 +481,35 @@ class Simulation(CommandQueue):
 
     # ----- the frame kernel (every formulation) ----------------------------------------------
     def _kernel_frame(self) -> None:
-        """One frame in the kernel; its flags become events (`_kernel_flags`). The common
-        case (no flag) is kept to one kernel call: it runs per frame."""
+        """One frame in the kernel after Python changed the state or the commands (or with a
+        ramp moving, or under the reference kernel): sync them in, step, and turn the flags
+        into events (`_kernel_flags`)."""
+        kone = self._kone
         ramps = self._kernel_sync_in()
         k_end = self.step_index + self.steps_per_frame
-        flags = self._kfn(self._st, self._kprm, self._kfp, k_end)
+        if kone is not None:
+            flags = kone(*self._kargs)        # steps to the same k_end
+        else:
+            flags = self._kfn(self._st, self._kprm, self._kfp, k_end)
         if flags == 0 and not ramps:
             self.step_index = k_end
-            self._y_stale = True          # y stays in the kernel's vector until read
+            self._y_stale = True
+            self._kclean = kone is not None
+            self._obs_ready = self._observing
             return
+        self._kernel_after(flags, k_end, ramps)
+
+    def _kernel_after(self, flags: int, k_end: int, ramps: bool) -> None:
+        """After a frame call that raised flags or moved a ramp: the state and the commands
+        back into Python, the events, and the rest of the frame."""
         self._kernel_pull(ramps)
-        if flags != 0:
-            self._kernel_flags(flags)
-            if not self.ended and self.step_index < k_end:
-                self._kernel_frame_rest(k_end, ramps)
+        if flags == 0:
+            # a ramp moved: the kernel observed with the commands just pulled
+            self._obs_ready = self._observing
+            return
+        self._kernel_flags(flags)
+        if not self.ended and self.step_index < k_end:
+            self._kernel_frame_rest(k_end, ramps)
 
     def _kernel_sync_in(self) -> bool:
         """Copy what Python changed since the last call (state, commands) into the kernel's
@@ -522,6 +579,7 @@ class Simulation(CommandQueue):
 
     def _kernel_push(self) -> None:
         """Copy the whole stepping state (after reset / restore) into the kernel's vector."""
+        self._kclean = self._obs_ready = False
         st, gf = self._st, self._gf
         st[gf.Y:gf.Y + gf.N_Y] = self.y
         self._y_synced = None
@@ -575,11 +633,44 @@ class Simulation(CommandQueue):
         `observed_fields` order (the production glider; compiled under the numba kernel)."""
         if self._obs_fn is None:
             return self._obs_py(self.t_s, self.y, self.cmd.as_tuple(), self._kprm, self._kc)
+        if self._obs_ready:
+            return self._obs.tolist()           # the served frame observed this boundary
         if not self._y_stale and self._y is not self._y_synced:
             self._st[self._gf.Y:self._gf.Y + self._gf.N_Y] = self._y     # y set by Python
             self._y_synced = self._y
         return self._obs_fn(self._st, self._kprm, self._kc, self.t_s,
                             self.cmd.as_tuple()).tolist()
+
+    def attach_frame_buffer(self, template: bytes, offsets) -> bool:
+        """Have every served frame also observe its boundary and write the observed floats
+        into a copy of `template` at `offsets` (sim_server.server.frame_codec's float_layout):
+        the production glider under the compiled kernel; False (nothing attached) for the
+        other cores and kernels."""
+        if self._kobs is None:
+            return False
+        import numpy as np
+
+        from sim_server.kernel import served_frame
+
+        if len(offsets) != len(self._obs):
+            raise ValueError(f"{len(offsets)} float offsets for {len(self._obs)} observed values")
+        self._b = np.frombuffer(bytearray(template), dtype=np.uint8)
+        served_frame.set_byte_offsets(self._c, offsets)
+        self._kargs = (self._w, self._c, self._b)
+        self._w[served_frame.W_OBSERVE] = 1.0
+        self._observing = True
+        self._obs_ready = False
+        return True
+
+    def observed_section(self) -> tuple:
+        """(section, values): this boundary's frame buffer as bytes (attach_frame_buffer) and
+        its observed values (a numpy view, valid until the next frame). Observed by the served
+        frame that stepped here, or now when Python changed something since."""
+        if not self._obs_ready:
+            self._kernel_sync_in()            # the state and the commands into the kernel
+            self._kobs(*self._kargs)
+            self._obs_ready = True
+        return self._b.tobytes(), self._obs
 
     def peak_sample(self) -> tuple:
         """(t_s, alt_ft, v_rel_ft_s, heat_btu_ft2_s, qbar_psf, load_factor_g) of the current

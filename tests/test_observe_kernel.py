@@ -95,3 +95,47 @@ def test_compiled_observe_on_the_ellipsoid_gives_the_reference_bits(tmp_path):
             got, want = sim.outputs(), _reference(sim)
             assert {k: _bits(v) for k, v in got.items()} == {k: _bits(v) for k, v in want.items()}
         assert sim.step_frame()
+
+
+def test_served_frames_observed_in_the_kernel_pack_the_reference_bytes(tmp_path):
+    """The served frame (sim_server/kernel/served_frame.py): serve's per-frame path steps,
+    observes and writes the floats' bytes in one compiled call. Every frame of Case III's
+    first 30 s, through a ramp (the kernel moves the command), a command applied between
+    frames (observed again after it), a snapshot restored (the state pushed back) and a
+    gamma_hold guidance stretch (the bank set by Python every frame), packs exactly the bytes
+    of the reference dict of a python-kernel core flown alongside."""
+    import math
+
+    from sim_server.commands import PendingCommand
+    sc = _case3(30.0)
+    srv = Server(sc, None, sim=Simulation(sc, "numba"), record=False, log=lambda *a: None)
+    assert srv._fused, "the compiled glider observes inside its served frame"
+    sim, ref = srv.sim, Simulation(sc, "python")
+    for s in (sim, ref):
+        s.schedule_command(300, PendingCommand("alpha", "ramp", math.radians(20.0),
+                                               math.radians(2.0), "", "t-ramp", "test"))
+    snap = None
+    fused = 0
+    for f in range(3_000):
+        if f == 1_000:
+            for s in (sim, ref):
+                s.apply_command("bank", "set", 0.5)
+        if f == 1_500:
+            snap = (sim.snapshot(), ref.snapshot())
+        if f == 2_000:
+            sim.restore(snap[0]), ref.restore(snap[1])
+        if f == 2_200:
+            for s in (sim, ref):
+                s.apply_command("mode", mode="gamma_hold")
+        if f == 2_600:
+            for s in (sim, ref):
+                s.apply_command("mode", mode="manual")
+        fused += sim._obs_ready
+        limits, packed = srv._observe_and_pack()
+        rec = msgpack.unpackb(packed)
+        want = msgpack.unpackb(srv._pack_state(_reference(ref)))
+        want["wall_time_s"] = rec["wall_time_s"]
+        assert packed == msgpack.packb(want, use_bin_type=True), f"frame {f}"
+        assert limits == (rec["heat_btu_ft2_s"], rec["qbar_psf"], rec["load_factor_g"])
+        assert sim.step_frame() and ref.step_frame()
+    assert fused > 2_000, "most frames were observed by the served frame itself"

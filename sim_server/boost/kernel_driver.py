@@ -49,7 +49,10 @@ class BoostKernel:
             self.off = np.array(off, dtype=np.int64)
             self.fp = np.array(fp, dtype=np.float64)
             self.st = np.zeros(bf.N_ST)
-            self.fn = kernel.compile(bf.boost_frame_packed)
+            # called directly, not through numba's dispatcher (kernel.entry_point): it runs
+            # once per frame when served or replayed
+            self.fn = kernel.entry_point(kernel.compile(bf.boost_frame_packed),
+                                         (self.st, self.tab, self.off, self.fp, 0))
         else:
             self.fp = tuple(fp)
             self.st = [0.0] * bf.N_ST

@@ -123,3 +123,12 @@ def compile(fn):
         elif _is_kernel_source(v):
             ns[name] = compile(v)
     return disp
+
+
+def entry_point(disp, args):
+    """The compiled specialisation of numba dispatcher `disp` for the types of `args` (loaded
+    from the cache or compiled now), to be called directly with arguments of those types:
+    the dispatcher types every argument of every call (about a microsecond for a few arrays,
+    as much as a glider step), and a served frame's arrays keep their types for the flight."""
+    numba = _import_numba()
+    return disp.compile(tuple(numba.typeof(a) for a in args))

@@ -41,13 +41,37 @@ class StateFrameCodec:
         self._args[0::2] = prefixes
         self._n_items = len(head) + len(fields)
         self.n_values = len(prefixes)
+        self._prefixes = prefixes
+
+    def float_layout(self) -> tuple:
+        """(template, offsets): the head and the observed fields as bytes with every float's
+        8 bytes zero, and where each float's bytes start; a compiled served frame
+        (sim_server/kernel/served_frame.py) writes the floats into a copy of the template,
+        `pack_section` adds the map header and the tail."""
+        parts, offsets, at = [self._head], [], len(self._head)
+        for p in self._prefixes:
+            at += len(p)
+            offsets.append(at)
+            parts += [p, bytes(8)]
+            at += 8
+        return b"".join(parts), offsets
 
     def pack(self, values, tail: dict) -> bytes:
         """The frame: values (n_values floats, in the fields' order) and the tail's items."""
         args = self._args
         args[1::2] = values
+        header, rest = self._framing(tail)
+        return header + self._head + self._struct.pack(*args) + rest
+
+    def pack_section(self, section: bytes, tail: dict) -> bytes:
+        """The frame from `section`, the template of `float_layout` with the floats written
+        in: the same bytes as `pack` of the same values."""
+        header, rest = self._framing(tail)
+        return header + section + rest
+
+    def _framing(self, tail: dict) -> tuple:
+        """The whole map's header and the tail's items without their own map header."""
         tail_bytes = self._pk.pack(tail)
         n = len(tail)
         skip = 1 if n < 16 else 3 if n < 1 << 16 else 5
-        return (_map_header(self._n_items + n) + self._head + self._struct.pack(*args)
-                + tail_bytes[skip:])
+        return _map_header(self._n_items + n), tail_bytes[skip:]

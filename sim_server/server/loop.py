@@ -152,6 +152,7 @@ class Server:
         self._update_every()
         self._packer = msgpack.Packer(use_bin_type=True)
         self._codec = None
+        self._fused = False
         fields = getattr(self.sim, "observed_fields", None)
         if fields is not None and getattr(self.sim, "kernel", "") == "numba":
             # the state frame's head, then the observed fields (sim_server.outputs), then the
@@ -160,6 +161,9 @@ class Server:
                                            "sim_id": self.sim_id, "scenario": scenario.name},
                                           fields)
             self._limit_index = tuple(OBSERVED_OFFSET[k] for k in _LIMIT_FIELDS)
+            # every frame observed and its floats packed inside the compiled served frame
+            # (sim_server/kernel/served_frame.py): the codec adds the tail
+            self._fused = self.sim.attach_frame_buffer(*self._codec.float_layout())
         self._status_static = {
             "v": schema.SCHEMA_VERSION, "sim_id": self.sim_id, "scenario": scenario.name,
             "title": scenario.title, "vehicle": self.vehicle,
@@ -472,13 +476,16 @@ class Server:
         if self._codec is None:
             out = sim.outputs()
             return tuple(out.get(k) for k in _LIMIT_FIELDS), self._pack_state(out)
-        values = sim.observe()
         run_state = "ended" if sim.ended else self.run_state
-        packed = self._codec.pack(values, {
-            "frame": sim.frame, "epoch": sim.epoch, "guidance_mode": sim.cmd.guidance_mode,
-            "wall_time_s": time.time(), "speed": self._speed_value(), "every": self.every,
-            "run_state": run_state, "last_command": sim.last_command})
-        return tuple(values[i] for i in self._limit_index), packed
+        tail = {"frame": sim.frame, "epoch": sim.epoch, "guidance_mode": sim.cmd.guidance_mode,
+                "wall_time_s": time.time(), "speed": self._speed_value(), "every": self.every,
+                "run_state": run_state, "last_command": sim.last_command}
+        if self._fused:
+            section, values = sim.observed_section()
+            return tuple(map(values.item, self._limit_index)), self._codec.pack_section(section,
+                                                                                       tail)
+        values = sim.observe()
+        return tuple(values[i] for i in self._limit_index), self._codec.pack(values, tail)
 
     def _pack_state(self, out: dict) -> bytes:
         """The one encoding of a state frame: what `state` carries and what the session
