@@ -158,14 +158,14 @@ def test_boost_takeover_hand_back_out_of_limits_burn_refused_orbit_events_and_ab
 
 def _step(srv, con, link, frames):
     """The instructor's `step N` on the paused server: it flies N frames and stays paused, so
-    an event and the frame it is seen at do not depend on the machine's load. (Across the
-    boost's cut-off the mission advances one frame fewer: the boost's last step_frame call
-    detects the cut-off without stepping, and the handover follows in that same frame.)"""
+    an event and the frame it is seen at do not depend on the machine's load (N frames across
+    a handover too: the boost's cut-off is detected in a call that flies no step of its own,
+    and the mission flies that frame in the orbit phase)."""
     start = link.state["frame"]
     r = srv.get("control", {"v": 1, "op": "step", "n": frames, "origin": "instructor"},
                 timeout=WAIT_S)
     assert r and r[0]["ok"] and r[0].get("stepped") == frames, r
-    assert start + frames - 1 <= r[0]["frame"] <= start + frames, (start, r)
+    assert r[0]["frame"] == start + frames, (start, r)
     _state_until(con, link, lambda s: s["frame"] == r[0]["frame"] and s["run_state"] == "paused",
                  WAIT_S)
 
@@ -311,3 +311,24 @@ def test_the_burn_keys_options_are_checked_before_connecting(args, expected):
     r = udoftt("console", *args, "--connect", "tcp/127.0.0.1:9", "--wait", "0", timeout=60)
     assert r.returncode == 2 and r.stderr.count("\n") == 1, (r.returncode, r.stderr)
     assert expected in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_one_step_frame_is_one_frame_across_the_boosts_cut_off_with_the_same_bits(parent):
+    """A server steps a mission frame by frame (real time, `step N`): the call in which the
+    boost detects its cut-off also flies the orbit phase's first frame."""
+    from sim_server.replay import refly_until
+    from sim_server.session.reader import read_session
+
+    session = read_session(str(parent), states=False)
+    by_frame, batched = refly_until(session, 215.0), refly_until(session, 215.0)
+    while by_frame.phase.name == "boost":
+        frame = by_frame.frame
+        assert by_frame.step_frame() and by_frame.frame == frame + 1, frame
+    assert by_frame.frame == by_frame.handovers[0]["frame"] + 1
+    target = by_frame.frame + 10
+    while by_frame.frame < target:
+        by_frame.step_frame()
+    while batched.frame < target:
+        batched.step_frames(target - batched.frame)
+    assert (batched.frame, batched.phase.name) == (target, "orbit")
+    assert list(batched.sub.y) == list(by_frame.sub.y)      # bits, not approx

@@ -262,6 +262,16 @@ class MissionSimulation(CommandQueue):
     def step_frame(self) -> bool:
         if self.ended:
             return False
+        frame = self.frame
+        self._step_once()
+        if self.frame == frame and not self.ended:
+            # the boost's last call detects its cut-off without a step and the handover
+            # happens in this frame: the next phase flies the frame, so that one call is one
+            # frame (a server's `step N`, its pacing and frame counts)
+            self._step_once()
+        return not self.ended
+
+    def _step_once(self) -> None:
         b = self.burn
         if b is None:
             self.sub.step_frame()
@@ -273,7 +283,6 @@ class MissionSimulation(CommandQueue):
             b["steps"] += 1
         self._after_sub()
         self._apply_due()
-        return not self.ended
 
     def step_frames(self, n: int) -> int:
         """Up to n frames, the same bits as n step_frame() calls; the glider's compiled kernel
