@@ -53,6 +53,7 @@ def landings(model: FlightModel, r_eci_ft, v_eci_ft_s, t_s: float, burn_starts_s
              delta_v_ft_s: float, accel_ft_s2: float, *, alpha_rad: float, bank_rad: float = 0.0,
              schedule=(), end_alt_ft: float = 100_000.0, dt_s: float = 5.0,
              t_max_s: float = 20_000.0, events_seen=(), guidance_mode: str = "manual",
+             dt_vacuum_s: float = 0.0, record_every: int = 1,
              kernel_name: str | None = None) -> Prediction:
     """One trajectory per burn start time (sim times >= t_s), in one batch; a command of the
     schedule at event `burn_end` waits for each trajectory's own burn to end."""
@@ -63,7 +64,8 @@ def landings(model: FlightModel, r_eci_ft, v_eci_ft_s, t_s: float, burn_starts_s
     return propagate(model, st, np.full(n, alpha_rad), np.full(n, bank_rad),
                      starts=(np.repeat(pos[:, None], n, 1), np.repeat(vel[:, None], n, 1)),
                      schedule=schedule, end_alt_ft=end_alt_ft, dt_s=dt_s, t_max_s=t_max_s,
-                     events_seen=events_seen, guidance_mode=guidance_mode, burns=(starts_s, np.full(n, float(delta_v_ft_s))),
+                     events_seen=events_seen, guidance_mode=guidance_mode,
+                     dt_vacuum_s=dt_vacuum_s, record_every=record_every, burns=(starts_s, np.full(n, float(delta_v_ft_s))),
                      burn_accel_ft_s2=accel_ft_s2, kernel_name=kernel_name)
 
 
@@ -108,26 +110,21 @@ def _plan(model, p: Prediction, i: int, t_burn: float, target) -> Plan:
 
 def best_burn_time(model: FlightModel, r_eci_ft, v_eci_ft_s, t_s: float, target,
                    delta_v_ft_s: float, accel_ft_s2: float, *, window_s: float | None = None,
-                   scan_step_s: float = 30.0, tol_s: float = 0.5, scan_dt_s: float | None = None,
-                   **kw) -> Plan:
+                   scan_step_s: float = 30.0, tol_s: float = 0.5, **kw) -> Plan:
     """The burn start time in [t_s, t_s + window_s] (default one orbital period) whose landing
-    is nearest `target` (lat, lon rad): a scan every `scan_step_s` (flown at the RK4 step
-    `scan_dt_s`, default the `dt_s` of `kw`), then golden-section search at `dt_s` between the
-    best scan point's neighbours (two on each side with a coarser scan step) to `tol_s`."""
+    is nearest `target` (lat, lon rad): a scan every `scan_step_s`, then golden-section search
+    between the best scan point's neighbours to `tol_s`."""
     if window_s is None:
         r = float(np.linalg.norm(r_eci_ft))
         v2 = float(np.dot(v_eci_ft_s, v_eci_ft_s))
         a = 1.0 / (2.0 / r - v2 / model.mu_ft3_s2)             # vis-viva
         window_s = 2.0 * math.pi * math.sqrt(a ** 3 / model.mu_ft3_s2) if a > 0 else 6_000.0
     grid = t_s + np.arange(0.0, window_s + 1e-9, scan_step_s)
-    coarse = scan_dt_s is not None and scan_dt_s != kw.get("dt_s", 5.0)
-    scan_kw = {**kw, "dt_s": scan_dt_s} if coarse else kw
-    p = landings(model, r_eci_ft, v_eci_ft_s, t_s, grid, delta_v_ft_s, accel_ft_s2, **scan_kw)
+    p = landings(model, r_eci_ft, v_eci_ft_s, t_s, grid, delta_v_ft_s, accel_ft_s2, **kw)
     miss = np.where(p.reason == 1, geo.central_angle(target[0], target[1], p.lat_end_rad,
                                                      p.lon_end_rad), np.inf)
     j = int(np.argmin(miss))
-    side = 2 if coarse else 1
-    lo, hi = grid[max(j - side, 0)], grid[min(j + side, len(grid) - 1)]
+    lo, hi = grid[max(j - 1, 0)], grid[min(j + 1, len(grid) - 1)]
 
     def f(tb):
         q = landing(model, r_eci_ft, v_eci_ft_s, t_s, tb, delta_v_ft_s, accel_ft_s2, target,
@@ -146,9 +143,7 @@ def best_burn_time(model: FlightModel, r_eci_ft, v_eci_ft_s, t_s: float, target,
             lo, c, fc = c, d, fd
             d = lo + g * (hi - lo)
             fd = f(d)
-    # a coarse scan's misses are not the refined ones': only the refined points compete
-    scanned = () if coarse else ((miss[j] * model.radius_ft / NMI_FT, None),)
-    best = min((fc, fd) + scanned, key=lambda x: x[0])
+    best = min((fc, fd, (miss[j] * model.radius_ft / NMI_FT, None)), key=lambda x: x[0])
     if best[1] is None:
         return _plan(model, p, j, float(grid[j]), target)
     return best[1]
@@ -195,7 +190,9 @@ class MissionPlanner:
     schedule: tuple = ()         # instruments.predictor.Command: the pilot's commands
     end_alt_ft: float = 100_000.0
     dt_s: float = 0.1            # the point mass's RK4 step (gamma_hold's bank is set per step)
-    scan_dt_s: float = 1.0       # burn_for_target's scan over burn times
+    dt_vacuum_s: float = 1.0     # its step above the air (above 400,000 ft)
+    scan_step_s: float = 60.0    # burn_for_target's scan over burn times
+    record_every: int = 20       # the predicted track's samples: every 20th step
 
     @classmethod
     def from_mission(cls, ms) -> "MissionPlanner":
@@ -236,7 +233,7 @@ class MissionPlanner:
         r, v, t_s = eci_of_frame(state, self.model.omega_rad_s)
         dv = self._dv(delta_v_ft_s)
         p = best_burn_time(self.model, r, v, t_s, (target_lat_rad, target_lon_rad), dv,
-                           self.accel_ft_s2, window_s=window_s, scan_dt_s=self.scan_dt_s,
+                           self.accel_ft_s2, window_s=window_s, scan_step_s=self.scan_step_s,
                            **self._kw(state, events_seen))
         return self._done(p, dv)
 
@@ -253,7 +250,8 @@ class MissionPlanner:
                       or (c.at_s is not None and c.at_s > t_s + 1e-9))
         return dict(alpha_rad=math.radians(state["alpha_cmd_deg"]),
                     bank_rad=math.radians(state["bank_cmd_deg"]), schedule=sched,
-                    end_alt_ft=self.end_alt_ft, dt_s=self.dt_s, events_seen=tuple(events_seen),
+                    end_alt_ft=self.end_alt_ft, dt_s=self.dt_s, dt_vacuum_s=self.dt_vacuum_s,
+                    record_every=self.record_every, events_seen=tuple(events_seen),
                     guidance_mode=state.get("guidance_mode") or "manual")
 
     @staticmethod

@@ -228,7 +228,8 @@ def propagate(model: FlightModel, start: StartState, alpha_rad, bank_rad, beta_r
               schedule=(), events_seen=(), end_alt_ft: float = 100_000.0, dt_s: float = 5.0,
               t_max_s: float = 8_000.0, record_every: int = 1, stop_on_pullout: bool = False,
               starts=None, schedule_mask=None, burns=None, burn_accel_ft_s2: float = 0.0,
-              guidance_mode: str = "manual", kernel_name: str | None = None) -> Prediction:
+              guidance_mode: str = "manual", dt_vacuum_s: float = 0.0,
+              kernel_name: str | None = None) -> Prediction:
     """Fly N trajectories from `start` (or from per-trajectory `starts` = (pos (3,N), vel (3,N))
     in the start's frame), each holding its alpha / beta / Euler bank, to `end_alt_ft`, in the
     kernel sim_server.kernel.point_mass (`kernel_name` python or numba; default the process's
@@ -240,7 +241,9 @@ def propagate(model: FlightModel, start: StartState, alpha_rad, bank_rad, beta_r
     `burns` = (start sim times s (N,), delta-Vs ft/s (N,)): a retro-burn per trajectory along
     minus the inertial velocity at `burn_accel_ft_s2` (instruments.deorbit); a command at event
     `burn_end` waits for each trajectory's own burn to end. `guidance_mode` is the mode in force
-    at the start (gamma_hold: the bank from the glider's law, for every trajectory)."""
+    at the start (gamma_hold: the bank from the glider's law, for every trajectory).
+    `dt_vacuum_s` (> dt_s) is the step above point_mass.VACUUM_ALT_FT, where the air does
+    nothing (a de-orbit coast); 0: dt_s everywhere."""
     alpha = np.array(alpha_rad, dtype=float).ravel()
     bank = np.array(bank_rad, dtype=float).ravel()
     n = max(alpha.size, bank.size)
@@ -272,6 +275,7 @@ def propagate(model: FlightModel, start: StartState, alpha_rad, bank_rad, beta_r
     prm[point_mass.PM_FOUND_MAX] = 1.0 if "first_altitude_maximum" in events_seen else 0.0
     prm[point_mass.PM_BURN_ACCEL] = burn_accel_ft_s2
     prm[point_mass.PM_MODE] = _MODES[guidance_mode]
+    prm[point_mass.PM_DT_VACUUM] = dt_vacuum_s
     # steps: at most one per dt_s of t_max_s plus one more per timed command (a shortened step)
     rows = (int(math.ceil(t_max_s / dt_s)) + n_timed + 1) // record_every + 1
     ys = y.T.ravel()

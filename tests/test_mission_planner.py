@@ -91,7 +91,8 @@ def test_planner_api_on_a_live_mission_state_frame(shipped):
     direct = deorbit.landing(pl.model, r, v, t, t, 3500.0, pl.accel_ft_s2,
                              alpha_rad=math.radians(st["alpha_cmd_deg"]),
                              bank_rad=math.radians(st["bank_cmd_deg"]), schedule=pl.schedule,
-                             dt_s=pl.dt_s)
+                             dt_s=pl.dt_s, dt_vacuum_s=pl.dt_vacuum_s,
+                             record_every=pl.record_every)
     assert (direct.lat_rad, direct.lon_rad) == (plan.lat_rad, plan.lon_rad)
     # a smaller burn lands further on, and the burn later lands elsewhere
     assert pl.landing_if_burn_now(st, 3000.0).t_land_s > plan.t_land_s

@@ -209,7 +209,8 @@ def test_predictor_guidance_burn_lag_ellipsoid_same_bits_under_both_kernels():
     """What the de-orbit planner adds to the point-mass kernel, the same bits under CPython and
     numba: guidance mode gamma_hold (a `mode` command at the first altitude minimum, and the
     mode in force at the start), a retro-burn with commands at its end (`burn_end`), the bank
-    rolled by the ideal controller's roll axis, and altitude / latitude over an ellipsoid. And
+    rolled by the ideal controller's roll axis, altitude / latitude over an ellipsoid and the
+    longer step above the air. And
     each of them changes where the trajectories land (none is a no-op)."""
     pytest.importorskip("numba")
     from dataclasses import replace
@@ -238,6 +239,16 @@ def test_predictor_guidance_burn_lag_ellipsoid_same_bits_under_both_kernels():
     gh = {k: propagate(model, st, alphas, banks, kernel_name=k, guidance_mode="gamma_hold",
                        dt_s=2.0) for k in ("python", "numba")}
     assert not _differences(gh["python"], gh["numba"]), _differences(gh["python"], gh["numba"])
+    # from orbit (above the air: the vacuum step) with a burn, the same bits too
+    rr = base.radius_ft + 600_000.0
+    z3 = np.zeros(3)
+    starts = (np.stack([np.full(3, rr), z3, z3]), np.stack([z3, np.full(3, 25_500.0), z3]))
+    orb = {k: propagate(model, st, r(30.0), np.zeros(3), starts=starts, burns=burns,
+                        burn_accel_ft_s2=32.174, dt_s=0.5, dt_vacuum_s=5.0, record_every=4,
+                        t_max_s=6_000.0, schedule=sched, kernel_name=k)
+           for k in ("python", "numba")}
+    assert not _differences(orb["python"], orb["numba"]), _differences(orb["python"], orb["numba"])
+    assert set(orb["numba"].reason.tolist()) == {1}
     # each addition moves the landing points
     for other in (propagate(model, st, alphas, banks, kernel_name="numba",
                             **{**kw, "schedule": sched[:2]}),                  # no gamma_hold

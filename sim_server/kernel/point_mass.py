@@ -49,12 +49,14 @@ from sim_server.kernel.mathfns import new_vector
  PM_CZ1, PM_CZ1M, PM_CZ2, PM_CZ2M, PM_MACH_FLOOR, PM_HEAT_K, PM_WING_LOADING, PM_T0,
  PM_END_ALT, PM_DT, PM_T_MAX, PM_RECORD_EVERY, PM_STOP_ON_PULLOUT, PM_N_TIMED, PM_N_EVENT,
  PM_FOUND_MIN, PM_FOUND_MAX, PM_BURN_ACCEL, PM_G0, PM_MODE, PM_FLATTENING, PM_BANK_K_ANG,
- PM_BANK_K_RATE, PM_J2, PM_J2_A) = range(34)
-N_PM = 34
+ PM_BANK_K_RATE, PM_J2, PM_J2_A, PM_DT_VACUUM) = range(35)
+N_PM = 35
 # PM_G0: the g0 weight is referred to; PM_MODE: the guidance mode at the start; PM_FLATTENING:
 # the ellipsoid's (PM_RADIUS its equatorial radius; 0: the sphere); PM_BANK_K_*: the roll
 # axis's ideal-controller gains (both 0: the bank is held at its command); PM_J2 (0: none) and
-# its reference radius PM_J2_A (inverse-square gravity only)
+# its reference radius PM_J2_A (inverse-square gravity only); PM_DT_VACUUM (> PM_DT; 0: none)
+# the step where a step starts above VACUUM_ALT_FT
+VACUUM_ALT_FT = 400_000.0    # the entry interface: the air above it does nothing to the glider
 
 # --- one trajectory's retro-burn (`burns`): its start (seconds after the prediction's start)
 # and its delta-V (0: none), delivered at PM_BURN_ACCEL along minus the inertial velocity
@@ -361,9 +363,11 @@ def fly_one(i, ys, cmds, follows, burns, sched, prm, ends, hist, rows):
                 _finish(ends, i, x, y, z, tau, h, v, sg, REASON_PULLOUT, peaks, prm)
                 return k
         hs = dt
+        if h > VACUUM_ALT_FT and prm[PM_DT_VACUUM] > dt:
+            hs = prm[PM_DT_VACUUM]
         if nxt < n_timed:
             at = sched[nxt * S_LEN + S_AT]
-            if t + 1e-9 < at < t + dt - 1e-9:
+            if t + 1e-9 < at < t + hs - 1e-9:
                 hs = at - t                          # land on the next command's time
         if burn_dv > 0.0:
             if tau + 1e-9 < burn_start < tau + hs - 1e-9:
