@@ -156,8 +156,8 @@ class Simulation(CommandQueue):
         self._obs_py = glider_observe.glider_observe
         if self.kernel == "numba":
             self._obs_fn = kernel.compile(glider_observe.observe_state)
-            self._kobs = kernel.entry_point(kernel.compile(served_frame.glider_served_observe),
-                                      self._kargs)
+            self._kobs = kernel.entry_point(
+                kernel.compile(served_frame.glider_served_observe), self._kargs)
         self.observed_fields = OBSERVED_FIELDS
 
     def _setup_rigid_kernel(self, name: str) -> None:
@@ -210,7 +210,7 @@ class Simulation(CommandQueue):
             self._w = np.zeros(sf.work_size(n_obs))
             self._c = np.array(sf.constants(fp, self.steps_per_frame, n_obs, kc, prm),
                                dtype=np.float64)
-            self._b = np.zeros(0, dtype=np.uint8)       # the frame buffer (attach_frame_codec)
+            self._b = np.zeros(0, dtype=np.uint8)       # the frame buffer (attach_frame_buffer)
             self._st = self._w[:gf.N_ST]
             self._kfp = self._c[:gf.N_FP]
             kc_at, prm_at = int(self._c[sf.C_KC_AT]), int(self._c[sf.C_PRM_AT])

@@ -202,14 +202,26 @@ def glider_altitude_ft(x, y, z, prm):
     return math.sqrt(rxy2 + z * z) - prm[P_R0]
 
 
+def trimmed_aero(rho, v_air, a_snd, alpha, cz0, cz1, cz1m, cz2, cz2m, mach_floor,
+                 aero_scale):
+    """(q-bar psf, Mach, C_Z, q-bar times the force scale) of the trimmed glider: the normal
+    force coefficient's fit in alpha and 1/M with Mach held at the floor below it
+    (docs/model/reentry.md 13.4.12). The one home of the formula for both glider
+    formulations (production_terms, report12.report12_terms)."""
+    qbar = 0.5 * rho * v_air * v_air
+    mach = v_air / a_snd
+    m_eff = mach if mach > mach_floor else mach_floor
+    cz = (cz0 - (cz1 + cz1m / m_eff) * alpha - (cz2 + cz2m / m_eff) * alpha * math.fabs(alpha))
+    return qbar, mach, cz, qbar * aero_scale
+
+
 def production_terms(t, y, cmd, prm):
     """dy/dt of the glider (sphere or ellipsoid), and the intermediate quantities the outputs use.
 
     y: the 14-state (STATE_NAMES), indexable; cmd = (alpha_c_rad, beta_c_rad, phi_c_rad), held
     constant within a step; prm: production_params. Returns (rates 14-tuple, aux tuple).
     """
-    sqrt, atan2, asin, sin, cos, fabs = (math.sqrt, math.atan2, math.asin, math.sin, math.cos,
-                                         math.fabs)
+    sqrt, atan2, asin, sin, cos = math.sqrt, math.atan2, math.asin, math.sin, math.cos
     pi = math.pi
     omega = prm[P_OMEGA]
     x, yy, z = y[0], y[1], y[2]
@@ -269,13 +281,9 @@ def production_terms(t, y, cmd, prm):
 
     # --- atmosphere, aerodynamics (body axes)
     rho, a_snd = scaled_atmosphere(prm[P_ATM], alt_ft, prm[P_DENSITY_SCALE])
-    qbar = 0.5 * rho * v_air * v_air
-    mach = v_air / a_snd
-    mach_floor = prm[P_MACH_FLOOR]
-    m_eff = mach if mach > mach_floor else mach_floor
-    cz = (prm[P_CZ0] - (prm[P_CZ1] + prm[P_CZ1M] / m_eff) * alpha
-          - (prm[P_CZ2] + prm[P_CZ2M] / m_eff) * alpha * fabs(alpha))
-    qs = qbar * prm[P_AERO_SCALE]
+    qbar, mach, cz, qs = trimmed_aero(rho, v_air, a_snd, alpha, prm[P_CZ0], prm[P_CZ1],
+                                      prm[P_CZ1M], prm[P_CZ2], prm[P_CZ2M],
+                                      prm[P_MACH_FLOOR], prm[P_AERO_SCALE])
     cx = prm[P_CX]
     fx = qs * cx
     fz = qs * cz

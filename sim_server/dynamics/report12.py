@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from sim_server.dynamics.production import _ATM_CODES, scaled_atmosphere
+from sim_server.dynamics.production import _ATM_CODES, scaled_atmosphere, trimmed_aero
 from sim_server.kernel.mathfns import fmod
 from sim_server.scenario.model import Controller, GliderVehicle, ModelOptions
 
@@ -79,8 +79,7 @@ def report12_terms(t, y, cmd, prm):
     constant within a step; prm: report12_params. Returns (rates 13-tuple, aux tuple). Plain
     scalar `math` code: CPython runs it as the reference kernel and `sim_server.kernel`
     compiles the same function (sim_server/kernel/report12_frame.py, docs/kernel.md)."""
-    sqrt, atan2, asin, sin, cos, fabs = (math.sqrt, math.atan2, math.asin, math.sin, math.cos,
-                                         math.fabs)
+    sqrt, atan2, asin, sin, cos = math.sqrt, math.atan2, math.asin, math.sin, math.cos
     pi = math.pi
     u, v, w, p, q, r = y[0], y[1], y[2], y[3], y[4], y[5]
     phi, theta, psi, alt_ft, lat = y[6], y[7], y[8], y[9], y[10]
@@ -113,13 +112,9 @@ def report12_terms(t, y, cmd, prm):
     cb = sqrt(1.0 - sb * sb)
     # steps 4-5
     rho, a_snd = scaled_atmosphere(prm[P_ATM], alt_ft, prm[P_DENSITY_SCALE])
-    qbar = 0.5 * rho * v_air * v_air
-    mach = v_air / a_snd
-    mach_floor = prm[P_MACH_FLOOR]
-    m_eff = mach if mach > mach_floor else mach_floor
-    cz = (prm[P_CZ0] - (prm[P_CZ1] + prm[P_CZ1M] / m_eff) * alpha
-          - (prm[P_CZ2] + prm[P_CZ2M] / m_eff) * alpha * fabs(alpha))
-    qs = qbar * prm[P_AERO_SCALE]
+    qbar, mach, cz, qs = trimmed_aero(rho, v_air, a_snd, alpha, prm[P_CZ0], prm[P_CZ1],
+                                      prm[P_CZ1M], prm[P_CZ2], prm[P_CZ2M],
+                                      prm[P_MACH_FLOOR], prm[P_AERO_SCALE])
     g_kind = prm[P_GRAVITY]
     g = prm[P_G_CONST] if g_kind == 1.0 else (0.0 if g_kind == 2.0 else prm[P_MU] / (r_ft * r_ft))
     fx = qs * prm[P_CX] + g * l13
