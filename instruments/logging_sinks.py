@@ -122,7 +122,13 @@ class Sinks:
         self.sinks = sinks
 
     def attach(self, blueprint) -> None:
+        """The sinks on the current recording; only now does the GrpcServerSink listen, so only
+        now is the web viewer's URL printed: a page opened before it (the live panel first
+        computes its corridor and starts its predictor, seconds on a loaded machine) had its
+        connection refused and stayed on rerun's welcome screen for good."""
         rr.set_sinks(*self.sinks, default_blueprint=blueprint)
+        if self.web_url:
+            self.log(f"panel: web viewer at {self.web_url}")
 
     def close(self) -> None:
         """End the web viewer; with `compact`, compact the saved .rrd (call after

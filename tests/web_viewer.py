@@ -164,7 +164,9 @@ def find_readout_box(png: str, work_dir, pad=(12, 8, 360, 40)):
                          text=True, timeout=300).stdout.splitlines()
     rows = [r.split("\t") for r in tsv[1:]]
     for i, r in enumerate(rows[:-1]):
-        if len(r) == 12 and r[11].strip().lower() == "sim":
+        word = r[11].strip().lower() if len(r) == 12 else ""
+        # "sim", or the readout run together ("simt182.0s"); not the time panel's "sim_time"
+        if word == "sim" or SIM_T.match(word):
             x, y = int(r[6]) // 2, int(r[7]) // 2
             return (max(x - pad[0], 0), max(y - pad[1], 0), x + pad[2], y + pad[3])
     return None

@@ -113,8 +113,6 @@ def panel(args) -> int:
         sinks = Sinks(save=args.save, spawn=args.spawn, viewer=args.viewer, web=args.web,
                       web_bind=args.web_bind, grpc_port=args.grpc_port, web_port=args.web_port,
                       log=say)
-        if sinks.web_url:
-            say(f"panel: web viewer at {sinks.web_url}")
         try:
             p = panel_mod.run_session(src, sinks, predict_every_s=args.predict_every,
                                       display_every_s=args.display_every,
@@ -147,8 +145,6 @@ def panel(args) -> int:
                       web_bind=args.web_bind, grpc_port=args.grpc_port, web_port=args.web_port,
                       compact=True, log=say)
         say(f"panel: watching udoftt/{src.sim_id} ({src.scenario.name})")
-        if sinks.web_url:
-            say(f"panel: web viewer at {sinks.web_url}")
         p = panel_mod.run_live(src, sinks, predict_every_s=args.predict_every,
                                predict=not args.no_predict, exit_at_end=args.exit_at_end,
                                duration_s=args.duration, log=say)
