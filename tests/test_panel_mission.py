@@ -10,7 +10,6 @@ pictures of each phase (PANEL_SCREENSHOT_DIR=docs keeps them).
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 import time
@@ -19,7 +18,7 @@ import numpy as np
 import pytest
 
 from instruments import blueprint as bp
-from instruments import boost_views
+from instruments import boost_views, orbit_panel, views
 from instruments.logging_sinks import rerun_cli
 from sim_server.session.reader import read_session
 from tests import web_viewer
@@ -140,12 +139,15 @@ def test_live_mission_panel_over_zenoh_across_the_entry_interface(mission_sessio
 
 
 # ----- the web viewer: a picture of each phase ---------------------------------------------------
-PICTURES = (("boost", 200.0, (boost_views.C_FLOWN,)), ("orbit", 290.0, None),
-            ("reentry", STOP_S, None))
+# (phase, --until, [(colour, pixels at least)] that say the phase's view is drawn)
+PICTURES = (("boost", 200.0, [(boost_views.C_FLOWN, 800)]),
+            ("orbit", 290.0, [(views.C_PRED, 300), (orbit_panel.C_PLAN_NOW, 30)]),
+            ("reentry", STOP_S, [(views.C_PRED_HV, 100), (views.C_FLOWN, 200)]))
 
 
-@pytest.mark.parametrize("name,until_s,_c", PICTURES, ids=[p[0] for p in PICTURES])
-def test_web_viewer_shows_each_phase_of_the_mission(mission_session, tmp_path, name, until_s, _c):
+@pytest.mark.parametrize("name,until_s,drawn", PICTURES, ids=[p[0] for p in PICTURES])
+def test_web_viewer_shows_each_phase_of_the_mission(mission_session, tmp_path, name, until_s,
+                                                    drawn):
     from playwright.sync_api import sync_playwright
 
     out_dir = os.environ.get("PANEL_SCREENSHOT_DIR") or str(tmp_path)
@@ -159,13 +161,16 @@ def test_web_viewer_shows_each_phase_of_the_mission(mission_session, tmp_path, n
             prev = None
             while True:             # drawn and steady
                 rgb = web_viewer.screenshot_rgb(page, shot)
+                seen = [web_viewer.colour_pixels(rgb, c) for c, _n in drawn]
                 steady = prev is not None and (np.abs(rgb - prev).sum(-1) > 30).mean() < 0.001
-                if rgb.std() > 20 and steady:
+                if steady and all(k >= n for k, (_c, n) in zip(seen, drawn)):
                     break
-                assert time.monotonic() - t0 < 150, "the panel never drew"
+                assert time.monotonic() - t0 < 180, f"the panel never drew: {seen}"
                 prev = rgb
                 time.sleep(1.0)
-            shutil.copyfile(shot, png)
+            # the README's copy in 256 colours (the viewer's flat colours survive; < 300 KB)
+            from PIL import Image
+            Image.open(shot).convert("RGB").quantize(256).save(png, optimize=True)
             words = web_viewer.ocr_words(shot, tmp_path)
             browser.close()
     title = {"boost": "altitude-velocity", "orbit": "planner", "reentry": "corridor"}[name]
