@@ -23,7 +23,7 @@ import rerun as rr
 from instruments import attitude, views
 from instruments import blueprint as bp
 from instruments.boost_panel import BoostPanel
-from instruments.models import FlightModel
+from instruments.deorbit import MissionPlanner
 from instruments.orbit_panel import OrbitPanel, inertial_state
 from instruments.panel import Panel
 
@@ -67,13 +67,14 @@ class MissionPanel:
         ph = air or glider_phases[-1]
         # the mission's commands (the entry attitude, gamma_hold) for the glider's predictor
         self.glider_scenario = replace(glider_phase_scenario(ms, ph), commands=ms.commands)
-        self.model = FlightModel.equatorial_sphere(self.glider_scenario)
+        # the de-orbit planner's point mass over the mission's ellipsoid is the predictor's too
+        self.planner = MissionPlanner.from_mission(ms)
+        self.model = self.planner.model
         entry = next((p.end_alt_ft for p in ms.phases if p.end_event == "entry_interface"),
                      None)
-        self.orbit = OrbitPanel(ms, self.model, predict=predict, predict_every_s=predict_every_s,
-                                display_every_s=display_every_s,
-                                entry_alt_ft=entry or 400_000.0,
-                                alpha_rad=entry_alpha_rad(ms), target=getattr(ms, "target", None),
+        self.orbit = OrbitPanel(ms, self.planner, predict=predict,
+                                predict_every_s=predict_every_s, display_every_s=display_every_s,
+                                entry_alt_ft=entry or 400_000.0, target=getattr(ms, "target", None),
                                 log=log)
         self.glider: Panel | None = None
         self.active: str | None = None
@@ -180,6 +181,7 @@ class MissionPanel:
                 self.events_seen.clear()
             else:
                 self.events_seen.add(kind)
+        self.orbit.events_seen = self.events_seen
 
     # ----- a session -------------------------------------------------------------------------
     def ingest_session(self, records) -> None:

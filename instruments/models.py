@@ -87,18 +87,6 @@ class FlightModel:
         return cls(m.radius_ft, m.mu_ft3_s2, m.g0_ft_s2, m.omega_rad_s, grav,
                    m.g_constant_ft_s2, m.atmosphere, v)
 
-    @classmethod
-    def equatorial_sphere(cls, sc: Scenario) -> "FlightModel":
-        """A glider scenario on the WGS-84 ellipsoid (a mission's, docs/model/planet.md) as the
-        predictor's sphere: the equatorial radius, GM, the earth's rate, inverse-square gravity
-        (J2 is not modelled: docs/model/missions.md, "The de-orbit planner")."""
-        from sim_server.planet.wgs84 import A_FT
-        m = sc.model
-        if m.shape == "sphere":
-            return cls.from_scenario(sc)
-        return cls(A_FT, m.mu_ft3_s2, m.g0_ft_s2, m.omega_rad_s, "inverse_square",
-                   m.g_constant_ft_s2, m.atmosphere, sc.vehicle)
-
     def non_rotating(self) -> "FlightModel":
         return replace(self, omega_rad_s=0.0)
 

@@ -23,7 +23,6 @@ import rerun as rr
 from instruments import blueprint as bp
 from instruments import boost_views as bv
 from instruments import conic, groundtrack, live_rate, prediction, views
-from instruments.models import FlightModel
 from instruments.panel import SERIES_FIELDS
 from instruments.ticks import tick_index
 from sim_server.boost import orbital
@@ -31,58 +30,41 @@ from sim_server.planet import wgs84
 
 C_PLAN_NOW = (255, 60, 200)           # landing if burning now
 C_PLAN_BEST = (0, 230, 120)           # landing of the best burn time for the target
-C_TARGET = (255, 255, 255)
+C_TARGET = (160, 0, 255)
 DEFAULT_PREDICT_EVERY_SESSION_S = 30.0    # sim seconds
 DEFAULT_PREDICT_EVERY_LIVE_S = 3.0        # wall seconds
-
-
-def eci_velocity_ft_s(s: dict, omega_rad_s: float) -> np.ndarray:
-    """The inertial velocity of a glider frame: its earth-relative velocity in geodetic NED
-    turned into ECEF, plus omega x r, then into the ECI axes of sim time t (the production
-    glider's ECI coincides with the earth-fixed frame at t = 0)."""
-    c = np.asarray(wgs84.C_ned_from_ecef(math.radians(s["lat_deg"]), math.radians(s["lon_deg"])),
-                   float).reshape(3, 3)
-    v_rel = c.T @ np.array([s["v_north_ft_s"], s["v_east_ft_s"], s["v_down_ft_s"]], float)
-    r = np.asarray(s["pos_ecef_ft"], float)
-    v_ecef = v_rel + np.cross([0.0, 0.0, omega_rad_s], r)
-    a = omega_rad_s * float(s["t_s"])
-    ca, sa = math.cos(a), math.sin(a)
-    return np.array([[ca, -sa, 0.0], [sa, ca, 0.0], [0.0, 0.0, 1.0]]) @ v_ecef
+# burn times searched for the target: the next ten minutes of coast (a period costs ~10x the
+# scan; the planner's ten-minute look-ahead is what a pilot waiting to burn needs)
+PLANNER_WINDOW_S = 600.0
 
 
 def inertial_state(s: dict, omega_rad_s: float):
-    """(r_eci_ft, v_eci_ft_s) of a frame: the boost's carry both, a glider's position only."""
-    r = np.asarray(s["pos_eci_ft"], float)
-    v = s.get("vel_eci_ft_s")
-    return r, (np.asarray(v, float) if v is not None else eci_velocity_ft_s(s, omega_rad_s))
+    """(r_eci_ft, v_eci_ft_s) of a frame (the boost's carry both, a glider's its position)."""
+    from instruments.deorbit import eci_of_frame
+    r, v, _t = eci_of_frame(s, omega_rad_s)
+    return r, v
 
 
 @dataclass
 class PlannerJob:
-    """The de-orbit planner for one state (picklable: it runs in a Worker's process).
-
-    burn: (delta_v_ft_s, accel_ft_s2) of the mission's burn; None once the burn is over (then
-    the landing of the orbit flown, no burn). target: (lat, lon) rad or None."""
-    model: FlightModel
-    omega_rad_s: float
-    burn: tuple | None
-    alpha_rad: float
+    """The de-orbit planner for one state (picklable: it runs in a Worker's process): the
+    mission's instruments.deorbit.MissionPlanner, "if burning now" with the mission's burn
+    (`burning`; after the burn, the landing of the orbit flown, no burn) and, for a target
+    (lat, lon rad), the burn time that lands nearest it."""
+    planner: object
+    burning: bool
     target: tuple | None = None
-    dt_s: float = 5.0
 
-    def __call__(self, s: dict, _events_seen=()):
-        from instruments import deorbit
-        r, v = inertial_state(s, self.omega_rad_s)
-        t = float(s["t_s"])
-        dv, acc = self.burn if self.burn is not None else (0.0, 1.0)
-        kw = dict(alpha_rad=self.alpha_rad, bank_rad=0.0, dt_s=self.dt_s)
-        now = deorbit.ellipsoid_landing(self.model, r, v, t, t, dv, acc, wgs84.A_FT, wgs84.F,
-                                        self.target, **kw)
+    def __call__(self, s: dict, events_seen=()):
+        pl = self.planner
+        seen = tuple(events_seen)
+        now = pl.landing_if_burn_now(s, None if self.burning else 0.0, events_seen=seen)
         best = None
-        if self.target is not None and self.burn is not None:
-            best = deorbit.best_burn_time(self.model, r, v, t, self.target, dv, acc, **kw)
-        return {"t_s": t, "now": _plan_summary(now), "best": _plan_summary(best),
-                "delta_v_ft_s": dv, "burning": self.burn is not None}
+        if self.target is not None and self.burning:
+            best = pl.burn_for_target(s, *self.target, window_s=PLANNER_WINDOW_S,
+                                      events_seen=seen)
+        return {"t_s": float(s["t_s"]), "now": _plan_summary(now), "best": _plan_summary(best),
+                "delta_v_ft_s": pl.delta_v_ft_s, "burning": self.burning}
 
 
 def _plan_summary(plan) -> dict | None:
@@ -91,16 +73,16 @@ def _plan_summary(plan) -> dict | None:
         return None
     return {"burn_start_s": plan.burn_start_s, "lat_deg": math.degrees(plan.lat_rad),
             "lon_deg": math.degrees(plan.lon_rad), "miss_nmi": plan.miss_nmi,
-            "t_end_s": float(plan.prediction.t_end_s[0])}
+            "t_end_s": plan.t_land_s}
 
 
 class OrbitPanel:
     """The coast / burn phases of a mission; `burn_phase`: the index of the mission's burn
     phase (the planner's "burn now" uses its delta-V and acceleration until it has flown)."""
 
-    def __init__(self, ms, model: FlightModel, *, predict: str = "inline",
+    def __init__(self, ms, planner, *, predict: str = "inline",
                  predict_every_s: float | None = None, display_every_s: float = 0.5,
-                 entry_alt_ft: float = 400_000.0, alpha_rad: float = 0.0, target=None, log=print):
+                 entry_alt_ft: float = 400_000.0, target=None, log=print):
         from sim_server.planet.planets import PLANETS
         self.ms = ms
         self.log = log
@@ -117,7 +99,8 @@ class OrbitPanel:
         b = ms.phases[self.burn_phase].burn if self.burn_phase is not None else None
         self.burn = (b.delta_v_ft_s, b.accel_ft_s2) if b is not None else None
         self.target = target
-        self.model, self.alpha_rad = model, alpha_rad
+        self.planner = planner
+        self.events_seen: set = set()             # the mission's, for the planner's schedule
         self.worker = self.worker_job = None
         self.counts = {"states": 0, "series": 0, "displays": 0, "predictions": 0, "events": 0}
         self.rate = live_rate.LiveRate()
@@ -139,8 +122,7 @@ class OrbitPanel:
     def job(self, phase_index: int) -> PlannerJob:
         burning = self.burn is not None and (self.burn_phase is None or phase_index <= self.burn_phase)
         burning = burning and self.burn_ended is None and self.burn_started is None
-        return PlannerJob(self.model, self.omega, self.burn if burning else None,
-                          self.alpha_rad, self.target)
+        return PlannerJob(self.planner, burning, self.target)
 
     def start_worker(self) -> None:
         if self.predict == "worker" and self.worker is None:
@@ -168,7 +150,7 @@ class OrbitPanel:
         if self.predict == "off":
             return
         try:
-            self._use_plan(self.job(int(s.get("phase_index", 0)))(s))
+            self._use_plan(self.job(int(s.get("phase_index", 0)))(s, self.events_seen))
         except Exception as e:            # noqa: BLE001 - the planner must not stop the panel
             self.log(f"panel: de-orbit planner failed at t {s['t_s']:.1f} s: {e}")
 
@@ -232,7 +214,8 @@ class OrbitPanel:
                          f" *(planned at t {p['t_s']:,.0f} s)*")
             best = p.get("best")
             if best is not None:
-                lines.append(f"**for the target** burn at t {best['burn_start_s']:,.1f} s "
+                lines.append(f"**for the target** {self.ms.target_name or ''} burn at t "
+                             f"{best['burn_start_s']:,.1f} s "
                              f"(in {best['burn_start_s'] - t:,.0f} s), delta-V "
                              f"{p['delta_v_ft_s']:,.0f} ft/s: lands {best['miss_nmi']:,.1f} n.mi. "
                              "from it")
@@ -349,7 +332,7 @@ class OrbitPanel:
             if job != self.worker_job:
                 self.worker.close()
                 self.worker, self.worker_job = prediction.Worker(None, job=job), job
-            if self.worker.submit(s, ()):
+            if self.worker.submit(s, self.events_seen):
                 self.last_predict_wall = now
 
     def close(self) -> None:

@@ -97,6 +97,12 @@ def test_mission_rrd_follows_the_phase(mission_session, mission_rrd):
                 for (name, start), nxt in zip(starts.items(), list(starts.values())[1:] + [1e9])}
     assert all("**stage**" in x for x in by_phase["boost"])
     assert any("**if burning now**" in x for x in by_phase["orbit"]), by_phase["orbit"][-1]
+    # the planner for mission01's target: the burn time and delta-V, drawn on the map
+    assert any("**for the target** Dumont d'Urville Station burn at t" in x and
+               "delta-V 3,500 ft/s" in x for x in by_phase["orbit"]), by_phase["orbit"][-1]
+    lo, hi = span(bp.GT_PLAN_BEST, "GeoPoints:positions")
+    assert t_orbit <= lo and hi <= starts["deorbit"]
+    assert static[bp.GT_TARGET] == 1
     assert any("**burning** retrograde" in x for x in by_phase["deorbit"])
     assert any("**entry interface** (400,000 ft) in" in x for x in by_phase["descent"])
     assert all("**footprint**" in x or "no prediction" in x for x in by_phase["reentry"])

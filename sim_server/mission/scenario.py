@@ -7,6 +7,7 @@ MissionScenarioError with one line naming the file, the key and what is wrong.
 """
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass
 
@@ -28,6 +29,7 @@ _TABLES = {
     "planet": {"name"},
     "integration": {"dt"},
     "stop": {"max_time"},
+    "target": {"name", "latitude", "longitude"},
     "phases": None,
     "commands": None,
 }
@@ -81,6 +83,9 @@ class MissionScenario:
     source_text: str = ""
     source_path: str = ""
     doc: dict | None = None
+    # the landing target of the de-orbit planner (geodetic lat, lon rad; the panel's map)
+    target: tuple | None = None
+    target_name: str = ""
 
     @property
     def frame_rate_hz(self) -> float:
@@ -253,8 +258,19 @@ def from_dict(doc: dict, origin: str, source_text: str = "", source_path: str = 
                      f"timed end ({prev_t:g} s)")
             prev_t = ph.end_time_s
     commands = _commands(doc.get("commands", []), max_time, fail, qty, choice, keys_ok)
+    target, target_name = None, ""
+    if "target" in doc:
+        tg = doc["target"]
+        if "latitude" not in tg or "longitude" not in tg:
+            fail("target: expected latitude and longitude")
+        lat, lon = qty(tg["latitude"], "angle", "target.latitude"), qty(tg["longitude"], "angle",
+                                                                        "target.longitude")
+        if not abs(lat) <= 0.5 * math.pi or not abs(lon) <= 2.0 * math.pi:
+            fail("target: expected a latitude within +-90 deg and a longitude within +-360 deg")
+        target, target_name = (lat, lon), str(tg.get("name", ""))
     return MissionScenario(name, s.get("title", ""), s.get("description", ""), planet, dt,
-                           max_time, tuple(phases), commands, source_text, source_path, doc)
+                           max_time, tuple(phases), commands, source_text, source_path, doc,
+                           target, target_name)
 
 
 def _commands(raw, max_time, fail, qty, choice, keys_ok) -> tuple:
