@@ -53,6 +53,8 @@ def take_sample(t, alt, v_rel, heat, qbar, g, ended, smp, peaks, trace_v, trace_
         peaks[2] = g
     if t >= smp[S_NEXT_TRACE] - 1e-9 or ended:
         n = int(smp[S_N_TRACE])
+        if n >= len(trace_v):
+            return          # never, for the caller's capacity; compiled code checks no bounds
         trace_v[n] = v_rel
         trace_h[n] = alt
         smp[S_N_TRACE] = n + 1

@@ -63,9 +63,10 @@ def _fly(scenario, items, sample_every_s, trace_every_s, kernel, sample_in_kerne
     sim = Simulation(_scenario(scenario, items), kernel_name=kernel)
     smp = np.array([sample_every_s, sample_every_s, 0.0, trace_every_s, 0.0])
     peaks = np.full(gc.N_PEAKS, -np.inf)
-    # at most one trace point a sample, and at most one sample a frame (and the end)
-    cap = sim.frame_at_or_after(sim.end_time_s()) + 3
-    trace_v, trace_h = np.zeros(cap), np.zeros(cap)
+    # a trace point needs t >= the next trace time, which then moves on by trace_every_s:
+    # at most one per trace_every_s of the flight, plus the start and the end
+    cap = int(sim.end_time_s() / trace_every_s) + 3
+    trace_v, trace_h = np.empty(cap), np.empty(cap)
 
     def sample(s, ended=False):
         gc.take_sample(*s.peak_sample(), ended, smp, peaks, trace_v, trace_h)
