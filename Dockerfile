@@ -50,9 +50,9 @@ RUN --mount=type=secret,id=pip.conf,target=/etc/pip.conf \
 
 USER udoftt
 WORKDIR /home/udoftt
-# numba compiles each kernel at its first use into the user's cache (docs/kernel.md, 15-60 s
-# each): every one of them here, once, so that every vehicle and the demo's panel predictor
-# start compiled in a container
+# numba compiles each kernel at its first use into the user's cache, taking 15-60 s each
+# (docs/kernel.md, "The on-disk cache"): every one of them here, once, so that every vehicle
+# and the demo's panel predictor start compiled in a container
 RUN python -m sim_server.kernel.warm
 # Zenoh, rerun gRPC, rerun web viewer
 EXPOSE 7447 9876 9090
