@@ -33,8 +33,15 @@ class ServerProcess:
              "--id", sim_id, "--sessions-dir", str(self.sessions), *args],
             stdout=self.log, stderr=subprocess.STDOUT, cwd=REPO)
         from sim_server.bus import client_session
-        self.z = client_session(self.endpoint)
-        self.wait_status()
+        try:
+            self.z = client_session(self.endpoint)
+            self.wait_status()
+        except Exception:
+            # a server too slow to answer (a kernel compiling on a loaded machine) is not left
+            # running after the test gave up on it
+            self.proc.kill()
+            self.proc.wait()
+            raise
 
     def key(self, suffix):
         return f"udoftt/{self.sim_id}/{suffix}"
