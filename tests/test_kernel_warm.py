@@ -15,7 +15,7 @@ def run_warm(*args):
 def test_warmers_cover_every_compiled_kernel_module():
     # every kernel module with a compiled frame has a warmer that a first start would run
     names = " ".join(warm.WARMERS)
-    for word in ("glider", "rigid", "report12", "boost", "point-mass"):
+    for word in ("glider", "rigid", "report12", "boost", "point-mass", "campaign"):
         assert word in names
 
 

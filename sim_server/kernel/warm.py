@@ -57,6 +57,14 @@ def point_mass_predictor() -> None:
     propagate(FlightModel.from_scenario(sc), start, 0.3, 0.0, kernel_name="numba")
 
 
+def glider_campaign() -> None:
+    # a Monte Carlo run: the glider's frames with the run's samples taken in the kernel
+    from sim_server.montecarlo.flight import fly_run
+    run = fly_run("case3", ['stop.time="2 s"'], 0, kernel="numba")
+    if "error" in run:
+        raise RuntimeError(f"glider campaign: {run['error']}")
+
+
 # name -> what a first start of that kind runs (bench/bench_startup.py uses the same names)
 WARMERS = {
     "glider production (case3)": glider_production,
@@ -64,6 +72,7 @@ WARMERS = {
     "report12 (s5)": report12,
     "boost (boost01)": boost,
     "point-mass predictor (fig42)": point_mass_predictor,
+    "glider campaign run (case3)": glider_campaign,
 }
 
 
