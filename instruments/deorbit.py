@@ -78,28 +78,6 @@ def landing(model: FlightModel, r_eci_ft, v_eci_ft_s, t_s: float, burn_start_s: 
     return _plan(model, p, 0, burn_start_s, target)
 
 
-def ellipsoid_landing(model: FlightModel, r_eci_ft, v_eci_ft_s, t_s: float, burn_start_s: float,
-                      delta_v_ft_s: float, accel_ft_s2: float, a_ft: float, flattening: float,
-                      target=None, **kw) -> Plan:
-    """`landing` for a flight on an ellipsoid (a mission's WGS-84, docs/model/planet.md 2): the
-    point mass flies a sphere, so its altitude, hence the air, is measured from the sphere; the
-    entry happens near the landing, so the sphere is first the equatorial radius `a_ft`, then
-    the ellipsoid's geocentric radius at that first landing's latitude. The lat/lon are
-    geocentric; J2 is not modelled. `MissionPlanner` flies the ellipsoid and J2 themselves (and
-    the mission's commands, gamma_hold too): docs/model/missions.md 7."""
-    from dataclasses import replace
-
-    from sim_server.planet.wgs84 import geodetic_to_ecef
-
-    first = landing(replace(model, radius_ft=a_ft), r_eci_ft, v_eci_ft_s, t_s, burn_start_s,
-                    delta_v_ft_s, accel_ft_s2, target, **kw)
-    # the surface point at that geocentric latitude: tan(geodetic) = tan(geocentric) / (1 - f)^2
-    lat_gd = math.atan2(math.sin(first.lat_rad), (1.0 - flattening) ** 2 * math.cos(first.lat_rad))
-    x, _y, z = geodetic_to_ecef(lat_gd, 0.0, 0.0, a_ft, flattening)
-    return landing(replace(model, radius_ft=math.hypot(x, z)), r_eci_ft, v_eci_ft_s, t_s,
-                   burn_start_s, delta_v_ft_s, accel_ft_s2, target, **kw)
-
-
 def _plan(model, p: Prediction, i: int, t_burn: float, target) -> Plan:
     lat, lon = float(p.lat_end_rad[i]), float(p.lon_end_rad[i])
     miss = math.nan
