@@ -3,6 +3,8 @@ before any work is done (README, "Exit codes"); and what serve and the console p
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 import time
 
 from conftest import udoftt
@@ -98,14 +100,16 @@ def test_serve_terminal_says_what_happens_after_the_end():
 
 
 def test_serve_prints_events_and_the_end(tmp_path):
-    from server_harness import ServerProcess
-    srv = ServerProcess("case1", tmp_path, "--speed", "max", "--exit-at-end",
-                        "--set", 'stop.time="200 s"')
-    try:
-        srv.proc.wait(120)
-        log = srv.read_log()
-    finally:
-        srv.stop()
+    # at --speed max the server flies these 200 s in a fraction of a second and exits: the test
+    # reads its terminal and does not connect (a client can arrive after the server has gone)
+    from server_harness import REPO, free_port
+    p = subprocess.run([sys.executable, "-m", "sim_server", "serve", "case1",
+                        "--listen", f"tcp/127.0.0.1:{free_port()}", "--id", "t",
+                        "--sessions-dir", str(tmp_path / "sessions"), "--speed", "max",
+                        "--exit-at-end", "--set", 'stop.time="200 s"'],
+                       capture_output=True, text=True, timeout=300, cwd=REPO)
+    log = p.stdout + p.stderr
+    assert p.returncode == 0, log
     assert "first altitude minimum" in log and "end of scenario" in log, log
     assert "the flight has ended: exiting" in log
 
