@@ -132,7 +132,7 @@ def test_model_docs_have_numbered_sections():
 def test_the_checker_catches_each_kind_of_bad_citation():
     probe = ROOT / "sim_server" / "probe.py"             # never written: only its path is used
     bad = {
-        "# see reentry-model.md 13.4.12": "does not contain",
+        "# see flight-notes.md 13.4.12": "does not contain",     # a document not in the repository
         "# the spec's [REC] choice": "tag",
         "# commands held over a step (G17)": "gap id",
         "# as 13.4.11 says": "no named document",
@@ -169,5 +169,7 @@ def test_no_file_cites_a_document_the_repository_does_not_contain():
 def test_golden_sessions_carry_no_foreign_citation(name):
     # a session's header holds the scenario text it was flown from, comments included
     data = (ROOT / "tests" / "sessions" / name).read_bytes()
-    for foreign in (b"reentry-model.md", b"boost-model.md", b"[REC]", b"shared/spec"):
-        assert foreign not in data, (name, foreign)
+    assert b"[REC]" not in data, name
+    for m in re.finditer(rb"[\w./-]*[\w-]\.md\b", data):
+        cited = m.group(0).decode("utf-8", "replace")
+        assert any(t == cited or t.endswith("/" + cited) for t in _tracked_paths()), (name, cited)
