@@ -1,15 +1,19 @@
 """Monte Carlo campaign throughput (issue 15), in one run:
 
-    python bench/bench_montecarlo.py [--runs 1000] [--subset 40] [--no-dask] [--no-jsbsim]
+    python bench/bench_montecarlo.py [--runs 1000] [--subset 40] [--eff-runs 200] [--no-dask]
+                                     [--no-jsbsim]
 
 - the campaign: `--runs` dispersed Case III runs to 100,000 ft at dt 0.1 s (flight-path angle,
   speed, heading, wing loading and the bank step's time dispersed) on 2 local workers, wall
   time (goal <= 120 s on a 2-core machine). With `--runs` smaller than 1,000 the 1,000-run
   figure is extrapolated from the measured wall per run and printed as such;
-- vehicle-steps/s per core: the same campaign's integration steps over its wall time on one
-  worker, against JSBSim's `ball` script stepped in this process (goal >= 5x);
-- parallel efficiency: wall on 1 worker / (2 x wall on 2 workers), the same `--subset` runs
-  (goal >= 0.9);
+- vehicle-steps/s per core: a campaign's integration steps over its wall time on one worker,
+  against JSBSim's `ball` script stepped in this process (goal >= 5x), for the `--eff-runs`
+  campaign (the figure) and the `--subset` one beside it;
+- parallel efficiency: wall on 1 worker / (2 x wall on 2 workers), the same runs on both, for
+  `--eff-runs` runs (200: about 5 s on one worker, so the pool's start and the last chunk's
+  tail are not what is measured; the figure) and for the `--subset` runs beside it (1 s
+  campaigns, where they weigh) (goal >= 0.9);
 - the cost of sampling: CPU ms a run in this process with the samples taken inside the
   compiled loop (the campaign's path) against taken from Python (the earlier path);
 - dask overhead per run: the same subset through a dask LocalCluster (2 worker processes, one
@@ -58,8 +62,9 @@ sigma = "1 s"
 """
 
 
-def campaign(runs: int, executor, folder: str):
-    """(wall s, total steps, done records) of `runs` runs plus the nominal on `executor`."""
+def campaign(runs: int, executor, folder: str, workers: int):
+    """(wall s, total steps, done records) of `runs` runs plus the nominal on `executor`
+    (`workers`: its workers, for the chunk sizes)."""
     from sim_server.cli.run_cmd import dt_overrides
     from sim_server.montecarlo import campaign as mc
     from sim_server.montecarlo.dispersions import load_dispersions
@@ -73,7 +78,7 @@ def campaign(runs: int, executor, folder: str):
     out = tempfile.mkdtemp(dir=folder)
     done = mc.prepare_folder(out, camp, resume=False)
     t0 = time.perf_counter()
-    mc.fly_campaign(camp, disp, executor, out, done)
+    mc.fly_campaign(camp, disp, executor, out, done, workers=workers)
     wall = time.perf_counter() - t0
     failed = [r for r in done.values() if "error" in r]
     if failed:
@@ -155,8 +160,10 @@ def _spread(xs) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=1000)
-    ap.add_argument("--subset", type=int, default=40, help="runs for the 1-worker, 2-worker "
-                    "and dask comparisons")
+    ap.add_argument("--subset", type=int, default=40, help="runs for the short 1-worker and "
+                    "2-worker comparison and the dask one")
+    ap.add_argument("--eff-runs", type=int, default=200, help="runs for the parallel "
+                    "efficiency and per-core figures")
     ap.add_argument("--repeats", type=int, default=3, help="repeats of each subset campaign "
                     "(medians are printed)")
     ap.add_argument("--no-dask", action="store_true")
@@ -172,26 +179,29 @@ def main() -> None:
     c_in, c_py = sampling_cost(folder)
     print(f"  CPU a run, one process: samples in the compiled loop {c_in:.1f} ms, from Python "
           f"{c_py:.1f} ms ({c_py / c_in:.2f}x)")
-    n_sub = a.subset + 1
     walls, res, rtt = {}, {}, {}
     for k in (1, 2):
         with mc.local_executor(k) as ex:
             warm(ex, k)
             rtt[k] = task_round_trip_ms(ex)
-            walls[k] = []
-            for _ in range(a.repeats):
-                w, steps, done = campaign(a.subset, ex, folder)
-                walls[k].append(w)
-                res[k] = (steps, done)
-        w = _median(walls[k])
-        print(f"  {k} local worker(s): {n_sub} runs in {w:.2f} s ({_spread(walls[k])}), "
-              f"{w / n_sub * 1000:.0f} ms a run, {res[k][0] / w:,.0f} steps/s; empty task "
-              f"{rtt[k]:.2f} ms")
-    assert all(res[1][1][i] == res[2][1][i] for i in res[1][1]), "1 and 2 workers differ"
-    effs = [w1 / (2.0 * w2) for w1, w2 in zip(walls[1], walls[2])]
-    print(f"  parallel efficiency, 2 workers: {_median(walls[1]) / (2 * _median(walls[2])):.3f} "
-          f"of the medians; per repeat {', '.join(f'{e:.3f}' for e in effs)} (goal >= 0.9)")
-    per_core = [res[1][0] / w for w in walls[1]]
+            for n in (a.subset, a.eff_runs):
+                walls[k, n] = []
+                for _ in range(a.repeats):
+                    w, steps, done = campaign(n, ex, folder, k)
+                    walls[k, n].append(w)
+                    res[k, n] = (steps, done)
+        for n in (a.subset, a.eff_runs):
+            w = _median(walls[k, n])
+            print(f"  {k} local worker(s): {n + 1} runs in {w:.2f} s ({_spread(walls[k, n])}), "
+                  f"{w / (n + 1) * 1000:.1f} ms a run, {res[k, n][0] / w:,.0f} steps/s")
+        print(f"  {k} local worker(s): empty task {rtt[k]:.2f} ms")
+    for n in (a.subset, a.eff_runs):
+        assert all(res[1, n][1][i] == res[2, n][1][i] for i in res[1, n][1]), \
+            "1 and 2 workers differ"
+        effs = [w1 / (2.0 * w2) for w1, w2 in zip(walls[1, n], walls[2, n])]
+        print(f"  parallel efficiency, 2 workers, {n + 1} runs: "
+              f"{_median(walls[1, n]) / (2 * _median(walls[2, n])):.3f} of the medians; per "
+              f"repeat {', '.join(f'{e:.3f}' for e in effs)} (goal >= 0.9)")
     if not a.no_jsbsim:
         from bench_steps import bench_jsbsim
 
@@ -200,10 +210,14 @@ def main() -> None:
             balls = [bench_jsbsim() for _ in range(a.repeats)]
         finally:
             os.chdir(cwd)
-        ratios = [c / b for c, b in zip(per_core, balls)]
-        print(f"  vehicle-steps/s per core: campaign {_median(per_core):,.0f}, JSBSim ball "
-              f"{_median(balls):,.0f} (medians): {_median(per_core) / _median(balls):.2f}x; "
-              f"per repeat {', '.join(f'{r:.2f}' for r in ratios)}x (goal >= 5x)")
+        for n in (a.eff_runs, a.subset):
+            per_core = [res[1, n][0] / w for w in walls[1, n]]
+            ratios = [c / b for c, b in zip(per_core, balls)]
+            print(f"  vehicle-steps/s per core, {n + 1}-run campaign on 1 worker: "
+                  f"{_median(per_core):,.0f}, JSBSim ball {_median(balls):,.0f} (medians): "
+                  f"{_median(per_core) / _median(balls):.2f}x; per repeat "
+                  f"{', '.join(f'{r:.2f}' for r in ratios)}x (goal >= 5x)")
+    n_sub = a.subset + 1
     if not a.no_dask:
         from dask.distributed import Client, LocalCluster
 
@@ -218,19 +232,21 @@ def main() -> None:
             rtt_d = task_round_trip_ms(ex)
             wd = []
             for _ in range(a.repeats):
-                w, _, dd = campaign(a.subset, ex, folder)
+                w, _, dd = campaign(a.subset, ex, folder, 2)
                 wd.append(w)
-        assert all(dd[i] == res[2][1][i] for i in dd), "dask and the local pool differ"
-        over = [(x - y) / n_sub * 1000 for x, y in zip(wd, walls[2])]
+        assert all(dd[i] == res[2, a.subset][1][i] for i in dd), \
+            "dask and the local pool differ"
+        over = [(x - y) / n_sub * 1000 for x, y in zip(wd, walls[2, a.subset])]
         print(f"  dask LocalCluster, 2 workers: start-up {t_up:.1f} s and warm-up {t_warm:.1f} "
               f"s (once, not per run); {n_sub} runs in {_median(wd):.2f} s ({_spread(wd)}); "
               f"empty task {rtt_d:.2f} ms against the pool's {rtt[2]:.2f} ms")
         print(f"  dask overhead per run against the local pool: "
-              f"{(_median(wd) - _median(walls[2])) / n_sub * 1000:+.1f} ms of the medians; per "
+              f"{(_median(wd) - _median(walls[2, a.subset])) / n_sub * 1000:+.1f} ms of the "
+              f"medians; per "
               f"repeat {', '.join(f'{o:+.1f}' for o in over)} ms (goal <= 20 ms); same bits")
     with mc.local_executor(2) as ex:
         warm(ex, 2)
-        wall, steps, _ = campaign(a.runs, ex, folder)
+        wall, steps, _ = campaign(a.runs, ex, folder, 2)
     print(f"  campaign, 2 local workers: {a.runs} runs + nominal in {wall:.1f} s (once), "
           f"{steps / wall:,.0f} steps/s, {wall / (a.runs + 1) * 1000:.0f} ms a run")
     if a.runs != 1000:

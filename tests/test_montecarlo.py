@@ -382,6 +382,36 @@ def test_shipped_dispersions_draw_from_seed_and_index_only():
     assert items[0] == f'initial.flight_path_angle="{d.draw(11, 37)[0]!r} deg"'
 
 
+@pytest.mark.parametrize("n,workers", [(1, 1), (3, 2), (41, 1), (41, 2), (201, 2), (1001, 2),
+                                       (50, 64)])
+def test_chunks_cover_every_run_once_and_shrink_to_one(n, workers):
+    """The campaign's chunks (guided self-scheduling): every run in exactly one chunk, none
+    above MAX_CHUNK, never growing, the last one a single run (so the workers end together)."""
+    from sim_server.montecarlo.campaign import MAX_CHUNK, chunk_sizes
+
+    sizes = chunk_sizes(n, workers)
+    assert sum(sizes) == n and min(sizes) >= 1 and max(sizes) <= MAX_CHUNK
+    assert sizes == sorted(sizes, reverse=True) and sizes[-1] == 1
+    assert len(sizes) < n or n <= 4 * workers     # fewer tasks than runs once there are many
+
+
+def test_a_chunk_returns_each_runs_line_as_fly_run_flies_it():
+    """A worker's chunk (flight.fly_runs) is each run's fly_run outcome with its values and
+    items, as the runs.jsonl line; a failing run is its error line and the chunk goes on."""
+    from sim_server.montecarlo.flight import fly_run, fly_runs
+
+    items = ['integration.dt="1.0 s"', 'integration.frame_rate="1.0 Hz"', 'stop.time="40 s"']
+    bad = items + ["controller.zeta=-1"]
+    lines = fly_runs("case1", [(3, [0.5], items), (-1, [], bad), (7, [1.5], items)])
+    assert [i for i, _ in lines] == [3, -1, 7]
+    recs = [json.loads(line) for _, line in lines]
+    assert recs[0] == json.loads(json.dumps({**fly_run("case1", items, 3), "values": [0.5],
+                                             "set": items}))
+    assert "controller.zeta" in recs[1]["error"] and recs[1]["set"] == bad
+    assert {k: v for k, v in recs[2].items() if k not in ("index", "values")} == \
+        {k: v for k, v in recs[0].items() if k not in ("index", "values")}
+
+
 @pytest.mark.parametrize("kernel", ["python", "numba"])
 @pytest.mark.parametrize("formulation", ["production", "report_12state"])
 def test_peak_sample_is_the_outputs_values_bit_for_bit(kernel, formulation):

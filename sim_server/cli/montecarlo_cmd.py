@@ -150,7 +150,7 @@ def run(args) -> int:
 
     if args.cluster:
         try:
-            executor, close = mc.dask_executor(args.cluster)
+            executor, close, workers = mc.dask_executor(args.cluster)
         except ImportError:
             raise UserError("--cluster needs dask.distributed: pip install 'udoftt[cluster]'",
                             code=3) from None
@@ -176,7 +176,7 @@ def run(args) -> int:
     interrupted = False
     try:
         completed = mc.fly_campaign(camp, dispersions, executor, args.out, done, progress,
-                                    stop_note, kernel=args.kernel)
+                                    stop_note, kernel=args.kernel, workers=workers)
         interrupted = not completed
     finally:
         if interrupted:

@@ -1,5 +1,5 @@
 """Driving a campaign: draw every run's values (here, from the seed and the run index), hand
-the runs to a `concurrent.futures` executor, a local process pool or a dask.distributed
+the runs in chunks to a `concurrent.futures` executor, a local process pool or a dask.distributed
 cluster's (`Client(address).get_executor()`): one code path for both, and the same bits from
 either, because each run is a pure function of its `--set` items.
 
@@ -18,9 +18,12 @@ import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass
 
-from sim_server.montecarlo.flight import fly_run
+from sim_server.montecarlo.flight import fly_runs
 
 NOMINAL = -1                 # the nominal run's index in runs.jsonl
+# a chunk's most runs: a worker returns (and the progress bar and Ctrl-C see) every chunk,
+# a fraction of a second of Case III runs at dt 0.1 s
+MAX_CHUNK = 16
 
 
 @dataclass(frozen=True)
@@ -54,11 +57,25 @@ def local_executor(workers: int):
 
 
 def dask_executor(address: str):
-    """(executor, close) for a dask.distributed scheduler; ImportError without the extra."""
+    """(executor, close, workers) for a dask.distributed scheduler (workers: its threads
+    now, for the chunk sizes); ImportError without the extra."""
     from dask.distributed import Client
 
     client = Client(address, timeout="20s")
-    return client.get_executor(), client.close
+    return client.get_executor(), client.close, max(1, sum(client.nthreads().values()))
+
+
+def chunk_sizes(n: int, workers: int, most: int = MAX_CHUNK) -> list[int]:
+    """Guided self-scheduling: each chunk a quarter of the runs left per worker, at most
+    `most`, at least 1, so the chunks shrink towards the end and the workers finish together
+    (the last chunk is one run); few tasks, so little IPC and little work in the driver."""
+    sizes = []
+    left = n
+    while left > 0:
+        k = max(1, min(most, -(-left // (4 * max(1, workers)))))
+        sizes.append(k)
+        left -= k
+    return sizes
 
 
 def run_items(campaign: Campaign, dispersions, index: int) -> tuple[list[float], list[str]]:
@@ -148,31 +165,39 @@ class Progress:
 
 def fly_campaign(campaign: Campaign, dispersions, executor, out_dir: str,
                  done: dict[int, dict], progress: Progress | None = None,
-                 stop_note=None, kernel: str | None = None) -> bool:
-    """Fly the nominal and every run not in `done` on `executor`, appending each finished
-    run to runs.jsonl and to `done`. Returns False when interrupted (Ctrl-C): the runs in
-    flight are finished and kept, the others are not started (a second Ctrl-C drops them)."""
+                 stop_note=None, kernel: str | None = None, workers: int | None = None) -> bool:
+    """Fly the nominal and every run not in `done` on `executor`, in chunks of runs
+    (chunk_sizes for `workers`, default this machine's CPUs), appending each finished run to
+    runs.jsonl and to `done`. A worker returns each run as its runs.jsonl line
+    (flight.fly_runs), so the driver only writes lines. Returns False when interrupted
+    (Ctrl-C): the chunks in flight are finished and kept, the others are not started (a second
+    Ctrl-C drops them)."""
     todo = [i for i in [NOMINAL] + list(range(campaign.runs)) if i not in done]
     runs_path = os.path.join(out_dir, "runs.jsonl")
     pending = {}
-    for i in todo:
-        values, items = run_items(campaign, dispersions, i)
-        f = executor.submit(fly_run, campaign.scenario, items, i, campaign.sample_every_s,
+    at = 0
+    for k in chunk_sizes(len(todo), workers or os.cpu_count() or 1):
+        runs = []
+        for i in todo[at:at + k]:
+            values, items = run_items(campaign, dispersions, i)
+            runs.append((i, values, items))
+        at += k
+        f = executor.submit(fly_runs, campaign.scenario, runs, campaign.sample_every_s,
                             campaign.trace_every_s, kernel)
-        pending[f] = (i, values, items)
+        pending[f] = len(runs)
     n_done = sum(1 for i in done if i != NOMINAL)
     completed = True
     with open(runs_path, "a") as fh:
         def record(f) -> None:
             nonlocal n_done
-            i, values, items = pending.pop(f)
-            rec = f.result()
-            rec.update(values=values, set=items)
-            done[i] = rec
-            fh.write(json.dumps(rec) + "\n")
+            del pending[f]
+            lines = f.result()
+            fh.write("".join(line + "\n" for _i, line in lines))
             fh.flush()
-            if i != NOMINAL:
-                n_done += 1
+            for i, line in lines:
+                done[i] = json.loads(line)
+                if i != NOMINAL:
+                    n_done += 1
             if progress is not None:
                 progress.update(n_done)
 
@@ -187,7 +212,7 @@ def fly_campaign(campaign: Campaign, dispersions, executor, out_dir: str,
                 if f.cancel():
                     del pending[f]
             if stop_note is not None:
-                stop_note(len(pending))
+                stop_note(sum(pending.values()))
             try:
                 while pending:
                     finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)

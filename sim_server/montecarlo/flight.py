@@ -33,6 +33,22 @@ def fly_run(scenario: str, items: list[str], index: int, sample_every_s: float =
         return {"index": index, "error": f"{type(e).__name__}: {' '.join(reason.split())}"}
 
 
+def fly_runs(scenario: str, runs, sample_every_s: float = 1.0, trace_every_s: float = 10.0,
+             kernel: str | None = None) -> list[tuple[int, str]]:
+    """A chunk of a campaign's runs, `runs` = [(index, dispersed values, --set items), ...],
+    each flown by fly_run: [(index, its runs.jsonl line), ...]. The line (the outcome, then
+    the values and the items) is written here, in the worker, so the driver's work per run is
+    to append it."""
+    import json
+
+    out = []
+    for index, values, items in runs:
+        rec = fly_run(scenario, items, index, sample_every_s, trace_every_s, kernel)
+        rec.update(values=values, set=items)
+        out.append((index, json.dumps(rec)))
+    return out
+
+
 _sources: dict = {}          # this worker's parsed scenarios (loader.ScenarioSource), by name
 
 
