@@ -4,16 +4,25 @@ A state frame is a msgpack map: a head that never changes during a session (type
 scenario), the observed quantities in their declared order (sim_server.outputs.OBSERVED_FIELDS,
 every value a float64: msgpack's 0xcb and 8 big-endian bytes, lists as fixed arrays of them),
 then the few fields that are not numbers of the state (frame, epoch, guidance mode, wall time,
-speed, every, run state, last command). The head and every key are packed once; per frame the
-floats go into one precompiled struct with the keys and the tail is packed. The bytes are
-exactly what msgpack gives for the same dict in the same order (tests/test_observe_kernel.py),
-so every reader decodes the same map as before.
+speed, every, run state, last command: TAIL_KEYS). The map header, the head and every key are
+packed once; per frame the floats go into one precompiled struct with the keys (or are written
+by the compiled served frame), the frame number and the wall time are packed, and the tail's
+other fields, which change only at a command or a control, are packed once per change. No dict
+and no tail map is built per frame: after the frame's sleep every Python object touched is a
+cache miss (docs/kernel.md, "Serving a frame"). The bytes are exactly what msgpack gives for the
+same dict in the same order (tests/test_observe_kernel.py), so every reader decodes the same
+map as before.
 """
 from __future__ import annotations
 
 import struct
 
 import msgpack
+
+# the tail's keys in order; the fields after `frame` and `wall_time_s` are the "slow" ones
+TAIL_KEYS = ("frame", "epoch", "guidance_mode", "wall_time_s", "speed", "every", "run_state",
+             "last_command")
+_WALL = struct.Struct(">d")       # msgpack's float64 after its 0xcb marker
 
 
 def _map_header(n: int) -> bytes:
@@ -29,7 +38,8 @@ class StateFrameCodec:
         """head: the static leading items; fields: (name, number of floats) in order."""
         pk = msgpack.Packer(use_bin_type=True)
         self._pk = pk
-        self._head = b"".join(pk.pack(k) + pk.pack(v) for k, v in head.items())
+        self._head = (_map_header(len(head) + len(fields) + len(TAIL_KEYS))
+                      + b"".join(pk.pack(k) + pk.pack(v) for k, v in head.items()))
         # each float's fixed prefix: its key (and a list's header) before the first of a
         # field, then msgpack's float64 marker; one struct packs prefixes and floats at once
         prefixes = []
@@ -39,15 +49,17 @@ class StateFrameCodec:
         self._struct = struct.Struct(">" + "".join(f"{len(p)}sd" for p in prefixes))
         self._args = [b""] * (2 * len(prefixes))
         self._args[0::2] = prefixes
-        self._n_items = len(head) + len(fields)
         self.n_values = len(prefixes)
         self._prefixes = prefixes
+        self._k_frame = pk.pack("frame")
+        self._slow = None               # the slow fields _mid and _rest were packed from
+        self._mid = self._rest = b""
 
     def float_layout(self) -> tuple:
-        """(template, offsets): the head and the observed fields as bytes with every float's
-        8 bytes zero, and where each float's bytes start; a compiled served frame
-        (sim_server/kernel/served_frame.py) writes the floats into a copy of the template,
-        `pack_section` adds the map header and the tail."""
+        """(template, offsets): the map header, the head and the observed fields as bytes with
+        every float's 8 bytes zero, and where each float's bytes start; a compiled served
+        frame (sim_server/kernel/served_frame.py) writes the floats into a copy of the
+        template, `pack_section` adds the tail."""
         parts, offsets, at = [self._head], [], len(self._head)
         for p in self._prefixes:
             at += len(p)
@@ -56,22 +68,31 @@ class StateFrameCodec:
             at += 8
         return b"".join(parts), offsets
 
-    def pack(self, values, tail: dict) -> bytes:
-        """The frame: values (n_values floats, in the fields' order) and the tail's items."""
+    def pack(self, values, frame: int, wall_time_s: float, slow: tuple) -> bytes:
+        """The frame: values (n_values floats, in the fields' order) and the tail (frame,
+        wall_time_s and `slow`, the other TAIL_KEYS' values in their order)."""
         args = self._args
         args[1::2] = values
-        header, rest = self._framing(tail)
-        return header + self._head + self._struct.pack(*args) + rest
+        return self._head + self._struct.pack(*args) + self._tail(frame, wall_time_s, slow)
 
-    def pack_section(self, section: bytes, tail: dict) -> bytes:
+    def pack_section(self, section: bytes, frame: int, wall_time_s: float, slow: tuple) -> bytes:
         """The frame from `section`, the template of `float_layout` with the floats written
         in: the same bytes as `pack` of the same values."""
-        header, rest = self._framing(tail)
-        return header + section + rest
+        return section + self._tail(frame, wall_time_s, slow)
 
-    def _framing(self, tail: dict) -> tuple:
-        """The whole map's header and the tail's items without their own map header."""
-        tail_bytes = self._pk.pack(tail)
-        n = len(tail)
-        skip = 1 if n < 16 else 3 if n < 1 << 16 else 5
-        return _map_header(self._n_items + n), tail_bytes[skip:]
+    def _tail(self, frame: int, wall_time_s: float, slow: tuple) -> bytes:
+        if slow != self._slow:
+            self._pack_slow(slow)
+        return b"".join((self._k_frame, self._pk.pack(frame), self._mid,
+                         _WALL.pack(wall_time_s), self._rest))
+
+    def _pack_slow(self, slow: tuple) -> None:
+        """The tail's bytes around the frame number and the wall time: epoch and guidance mode
+        (then wall_time_s's key and marker), and speed, every, run state, last command."""
+        pk = self._pk
+        epoch, guidance_mode, *rest = slow
+        self._mid = (pk.pack("epoch") + pk.pack(epoch) + pk.pack("guidance_mode")
+                     + pk.pack(guidance_mode) + pk.pack("wall_time_s") + b"\xcb")
+        self._rest = b"".join(pk.pack(k) + pk.pack(v) for k, v in zip(TAIL_KEYS[4:], rest))
+        # a copy of a dict (last_command), so a change made in place is still seen as one
+        self._slow = tuple(dict(v) if isinstance(v, dict) else v for v in slow)

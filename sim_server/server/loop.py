@@ -120,7 +120,8 @@ class Server:
         self.recording_error = ""
         self.outbox = None
         self._clients: set = set()
-        self._status_now: tuple = ()     # the status's changing fields (_publish_status)
+        self._status_now: tuple = ()     # (t_s, frame, _status_slow): see _publish_status
+        self._status_slow: tuple = ()
         self._lateness: list = []
         self._cpu: list = []
         self.stats_dump = stats_dump            # benchmarks: every frame's lateness and CPU
@@ -128,7 +129,7 @@ class Server:
         self._all_cpu: list = []
         self._frames_stepped = 0
         self._events_sent = 0
-        self._limits = {"limit_heating": False, "limit_qbar": False, "limit_load_factor": False}
+        self._above = (False, False, False)     # each of _LIMIT_KINDS: above its limit now
         self.every = 1
         self._every_mark = (0.0, 0)
         self.writer = None
@@ -283,8 +284,8 @@ class Server:
     def _on_status(self, query) -> None:
         data = self._status_bytes
         if data is None:        # packed once per change, however many ask
-            (t_s, frame, epoch, speed, run_state, every, snapshots,
-             recording) = self._status_now
+            t_s, frame, (epoch, speed, run_state, every, snapshots,
+                         recording) = self._status_now
             data = self._status_bytes = msgpack.packb({
                 **self._status_static, "t_s": t_s, "frame": frame, "epoch": epoch,
                 "speed": speed, "run_state": run_state, "every": every,
@@ -463,8 +464,12 @@ class Server:
             limits, packed = self._observe_and_pack()
             if publish:
                 self._put_state(limits, packed)
+                self._status_now = (sim.t_s, sim.frame, self._status_slow)   # a frame moved on
+                self._status_bytes = None
         if self.writer is not None:
-            self.writer.after_frame(sim, self._state_extra(), packed=packed if record else None)
+            # no `extra`: a state this frame records is `packed`; a frame it does not record
+            # needs none (the state_extra dict per frame was built for nothing)
+            self.writer.after_frame(sim, None, packed=packed if record else None)
             self._check_writer()
         self._publish_core_events()
 
@@ -476,16 +481,16 @@ class Server:
         if self._codec is None:
             out = sim.outputs()
             return tuple(out.get(k) for k in _LIMIT_FIELDS), self._pack_state(out)
-        run_state = "ended" if sim.ended else self.run_state
-        tail = {"frame": sim.frame, "epoch": sim.epoch, "guidance_mode": sim.cmd.guidance_mode,
-                "wall_time_s": time.time(), "speed": self._speed_value(), "every": self.every,
-                "run_state": run_state, "last_command": sim.last_command}
+        # the tail's fields that change only at a command or a control (frame_codec.TAIL_KEYS)
+        slow = (sim.epoch, sim.cmd.guidance_mode, self._speed_value(), self.every,
+                "ended" if sim.ended else self.run_state, sim.last_command)
         if self._fused:
             section, values = sim.observed_section()
-            return tuple(map(values.item, self._limit_index)), self._codec.pack_section(section,
-                                                                                       tail)
+            return (tuple(map(values.item, self._limit_index)),
+                    self._codec.pack_section(section, sim.frame, time.time(), slow))
         values = sim.observe()
-        return tuple(values[i] for i in self._limit_index), self._codec.pack(values, tail)
+        return (tuple(values[i] for i in self._limit_index),
+                self._codec.pack(values, sim.frame, time.time(), slow))
 
     def _pack_state(self, out: dict) -> bytes:
         """The one encoding of a state frame: what `state` carries and what the session
@@ -505,19 +510,22 @@ class Server:
             self.pub_state.put(packed)
         except Exception:           # the session is closing
             pass
-        self._publish_status()
 
     def _publish_frame(self, force: bool = False) -> None:
-        """Publish the state of this frame boundary."""
+        """Publish the state of this frame boundary (after a control, a pause, the end: the
+        status is built afresh too)."""
         self._put_state(*self._observe_and_pack())
+        self._publish_status()
 
     def _publish_status(self) -> None:
         """The status: what never changes during a session is built once (`_status_static`);
-        per frame only the changing fields are taken (one tuple, read whole by the Zenoh
-        thread), and the map is built and packed when someone asks (`_on_status`)."""
+        what changes only at a control, a command or the end (`_status_slow`) here, called at
+        each of those; per frame only (t_s, frame) move (`_after_frame`). One tuple, read whole
+        by the Zenoh thread; the map is built and packed when someone asks (`_on_status`)."""
         sim = self.sim
-        self._status_now = (sim.t_s, sim.frame, sim.epoch, self._speed_value(), self.run_state,
-                            self.every, list(self._snapshots), self.writer is not None)
+        self._status_slow = (sim.epoch, self._speed_value(), self.run_state, self.every,
+                             list(self._snapshots), self.writer is not None)
+        self._status_now = (sim.t_s, sim.frame, self._status_slow)
         self._status_bytes = None
 
     def _publish_stats(self) -> None:
@@ -580,12 +588,17 @@ class Server:
         """values: this frame's (heating, qbar, load factor), each None where absent."""
         if not (self._glider_limits or getattr(self.sim, "glider_limits_now", False)):
             return                # the h-V diagram's limits (docs/model/reentry.md 11.1) are the glider's
-        for kind, value, limit in zip(_LIMIT_KINDS, values, _LIMIT_VALUES):
-            if value is None:
-                continue
-            above = value > limit
-            if above != self._limits[kind]:
-                self._limits[kind] = above
+        h, q, n = values
+        was = self._above
+        # an absent value (None) leaves its side as it was; per frame one tuple, one compare
+        now = (was[0] if h is None else h > _LIMIT_VALUES[0],
+               was[1] if q is None else q > _LIMIT_VALUES[1],
+               was[2] if n is None else n > _LIMIT_VALUES[2])
+        if now == was:
+            return
+        self._above = now
+        for kind, value, limit, above, before in zip(_LIMIT_KINDS, values, _LIMIT_VALUES, now, was):
+            if above != before:
                 self._emit_event(kind, {"above": above, "value": value, "limit": limit})
         # the Mach-2 floor's event comes from the core (the frame kernels' Mach floor test), so fast
         # time and verify raise it too
