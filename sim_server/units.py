@@ -228,54 +228,55 @@ def parse_quantity(text: object, dimension: str) -> float:
     programming error and raises ``KeyError``.
     """
     dim = _dimension_key(dimension)
-    expected = _expected(dim)
+    # the message is worked out only for a bad value: a scenario build parses dozens of
+    # quantities (and a Monte Carlo worker builds a scenario a run)
     example = EXAMPLES[dim]
     if not isinstance(text, str):
         if isinstance(text, bool):
-            raise QuantityError(expected, _show_value(text))
+            raise QuantityError(_expected(dim), _show_value(text))
         if isinstance(text, (int, float)):
             raise QuantityError(
-                expected,
+                _expected(dim),
                 f'{_show_value(text)} (a bare number; write it with a unit as a string, '
                 f'e.g. "{example}")',
             )
         if isinstance(text, dict):
             raise QuantityError(
-                expected,
+                _expected(dim),
                 f'a table; write a string like "{example}" instead of '
                 "{ value = ..., unit = ... }",
             )
-        raise QuantityError(expected, _show_value(text))
+        raise QuantityError(_expected(dim), _show_value(text))
 
     m = _QUANTITY_RE.match(text)
     if m is None:
-        raise QuantityError(expected, _show(text))
+        raise QuantityError(_expected(dim), _show(text))
     number_text, unit = m.group("number"), m.group("unit")
     unit = re.sub(r"\s+", "", unit)
     try:
         number = float(number_text)
     except ValueError:  # pragma: no cover - the pattern only admits float() syntax
-        raise QuantityError(expected, _show(text)) from None
+        raise QuantityError(_expected(dim), _show(text)) from None
     if not math.isfinite(number):
-        raise QuantityError(expected, f"{_show(text)} (not a finite number)")
+        raise QuantityError(_expected(dim), f"{_show(text)} (not a finite number)")
     if not unit:
-        raise QuantityError(expected, f"{_show(text)} (no unit)")
+        raise QuantityError(_expected(dim), f"{_show(text)} (no unit)")
     units = UNITS[dim]
     factor = units.get(unit)
     if factor is None:
         other = _UNIT_TO_DIMENSION.get(unit)
         if other is not None:
             raise QuantityError(
-                expected,
+                _expected(dim),
                 f"{_show(text)} ({unit} is a unit of {_DIMENSION_WORDS[other]}, "
                 f"not of {_DIMENSION_WORDS[dim]})",
             )
         folded = [u for u in units if u.lower() == unit.lower()]
         hint = f'; did you mean "{folded[0]}"?' if folded else ""
-        raise QuantityError(expected, f"{_show(text)} (unknown unit {_show(unit)}{hint})")
+        raise QuantityError(_expected(dim), f"{_show(text)} (unknown unit {_show(unit)}{hint})")
     value = number * factor
     if not math.isfinite(value):
-        raise QuantityError(expected, f"{_show(text)} (too large)")
+        raise QuantityError(_expected(dim), f"{_show(text)} (too large)")
     return value
 
 

@@ -24,6 +24,7 @@ _PACKAGE_DIR = Path(__file__).resolve().parent.parent
 
 _selected: str | None = None
 _numba = None             # the numba module once imported
+_entries: dict = {}       # entry_point's specialisations, by (dispatcher, argument types)
 
 
 def source_hash() -> str:
@@ -131,4 +132,11 @@ def entry_point(disp, args):
     the dispatcher types every argument of every call (about a microsecond for a few arrays,
     as much as a glider step), and a served frame's arrays keep their types for the flight."""
     numba = _import_numba()
-    return disp.compile(tuple(numba.typeof(a) for a in args))
+    key = (disp, tuple(numba.typeof(a) for a in args))
+    fn = _entries.get(key)
+    if fn is None:
+        # the dispatcher's own look-up of a specialisation it holds costs ~0.4 ms (its
+        # compiler lock and signature handling): most of a core's set-up, paid by every run
+        # of a Monte Carlo worker, which builds a core a run
+        fn = _entries[key] = disp.compile(key[1])
+    return fn

@@ -210,6 +210,13 @@ class _Origin:
         self.overridden: set[tuple] = set()       # key paths set by --set
         self.commands: list[tuple[str, int]] = []  # merged index -> (file, index in that file)
 
+    def copy(self) -> "_Origin":
+        """A copy that changes apart (its keys, labels and pairs are immutable)."""
+        o = _Origin(self.top)
+        o.leaf, o.overridden, o.commands = dict(self.leaf), set(self.overridden), \
+            list(self.commands)
+        return o
+
     def record(self, path: tuple, label: str) -> None:
         n = len(path)
         for key in [k for k in self.leaf if k[:n] == path]:
@@ -555,6 +562,17 @@ def _stamp(path: Path):
     return (st.st_mtime_ns, st.st_size)
 
 
+def _copy_doc(v):
+    """A parsed TOML document copied apart: its tables and arrays copied, its values
+    (str, int, float, bool, dates) immutable. copy.deepcopy's memo and dispatch made it a
+    quarter of a Monte Carlo run's scenario build."""
+    if isinstance(v, dict):
+        return {k: _copy_doc(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_copy_doc(x) for x in v]
+    return v
+
+
 class ScenarioSource:
     """A scenario file read, parsed and merged with its extends chain once. `load(overrides)`
     is `load_scenario(name_or_path, overrides)`, the same Scenario, without reading or
@@ -574,7 +592,7 @@ class ScenarioSource:
 
     def resolved(self, overrides: Iterable[str] | str | None) -> tuple[dict, _Origin]:
         """A fresh copy of the merged document with `overrides` applied, and its origins."""
-        doc, origin = copy.deepcopy((self._doc, self._origin))
+        doc, origin = _copy_doc(self._doc), self._origin.copy()
         if overrides is None:
             overrides = ()
         elif isinstance(overrides, str):
