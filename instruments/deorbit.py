@@ -17,11 +17,15 @@ For a live mission (the panel's map), `MissionPlanner.from_mission` reads a miss
 planet, burn and entry commands once; then, from any state frame of a coast phase,
 `landing_if_burn_now` is the landing point of that burn started at the frame's time and
 `burn_for_target` the burn start time (and the delta-V it assumes) that lands nearest a target.
+Where it can, MissionPlanner predicts with the mission's own 6-DOF core in fast time
+(instruments/deorbit_core.py): the point mass cannot fly the glider's roll into gamma_hold at
+the bottom of the skip, and missed mission01's landing by 17.6 % of the entry range; the point
+mass stays the quick scan of burn times, whose best the 6-DOF refines. Each Plan names its model.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -30,15 +34,31 @@ from instruments.models import FlightModel
 from instruments.predictor import NMI_FT, Prediction, StartState, propagate
 
 
+# burn_for_target's burn-time step for the point mass's tangent of the landing's curve
+SLOPE_STEP_S = 10.0
+# the planner's two models, as the panel names them
+POINT_MASS = "point mass"
+SIX_DOF = "6-DOF"
+
+
 @dataclass(frozen=True)
 class Plan:
     burn_start_s: float          # sim time
     lat_rad: float               # predicted landing (the end-altitude crossing)
     lon_rad: float
     miss_nmi: float              # from the target (nan without one)
-    prediction: Prediction
+    prediction: Prediction | None    # the point mass's batch (None: the 6-DOF's)
     delta_v_ft_s: float = math.nan   # the burn's delta-V (MissionPlanner fills it in)
     t_land_s: float = math.nan       # sim time of the predicted landing (MissionPlanner)
+    model: str = POINT_MASS          # which model predicted: POINT_MASS or SIX_DOF
+
+    @property
+    def landed(self) -> bool:
+        """The prediction reached the end altitude (the 6-DOF's always does: it raises
+        otherwise)."""
+        if self.prediction is None:
+            return math.isfinite(self.lat_rad)
+        return bool(self.prediction.reason[0] == 1)
 
 
 def _start(model: FlightModel, r_eci_ft, v_eci_ft_s, t_s: float):
@@ -152,16 +172,21 @@ def eci_of_frame(state: dict, omega_rad_s: float):
 
 @dataclass(frozen=True)
 class MissionPlanner:
-    """The de-orbit planner of one mission (docs/model/missions.md 7): the mission's planet as
-    the point mass sees it (altitude and latitude geodetic over the WGS-84 ellipsoid, gravity
-    inverse-square), its re-entry glider (the bank rolled by the glider's ideal controller),
-    its burn and the commands its pilot gives (the entry attitude at the burn's end, gamma_hold
-    at the first altitude minimum), flown by the point-mass kernel for any burn start time.
+    """The de-orbit planner of one mission (docs/model/missions.md 7). Built once from a
+    mission file (`from_mission`); its methods take a live state frame of a coast phase (the
+    server's `state` or a session's state record) and return a `Plan` whose landing point is
+    geodetic latitude / longitude (rad), as the state frames' lat_deg / lon_deg, whose
+    `t_land_s` is the sim time of the end-altitude crossing and whose `model` says which model
+    predicted it:
 
-    Built once from a mission file (`from_mission`); its methods take a live state frame of a
-    coast phase (the server's `state` or a session's state record) and return a `Plan` whose
-    landing point is geodetic latitude / longitude (rad), as the state frames' lat_deg /
-    lon_deg, and whose `t_land_s` is the sim time of the end-altitude crossing."""
+    - SIX_DOF: the mission's own core (instruments/deorbit_core.py) placed at the frame's state
+      and flown in fast time with the mission's burn, commands and events (gamma_hold at the
+      first altitude minimum included), when `six_dof` and the frame is in a glider phase
+      before the burn or after it;
+    - POINT_MASS otherwise (the boost, mid-burn, or `six_dof` False): the point mass of the
+      mission's planet (altitude and latitude geodetic over the WGS-84 ellipsoid, J2) with its
+      re-entry glider's roll model, the burn and the pilot's commands. It is also the quick
+      scan of burn times in `burn_for_target`, whose answer the 6-DOF then refines."""
     model: FlightModel           # the point mass over the mission's ellipsoid
     delta_v_ft_s: float          # the mission's planned burn
     accel_ft_s2: float
@@ -171,6 +196,10 @@ class MissionPlanner:
     dt_vacuum_s: float = 1.0     # its step above the air (above 400,000 ft)
     scan_step_s: float = 60.0    # burn_for_target's scan over burn times
     record_every: int = 20       # the predicted track's samples: every 20th step
+    mission: object = field(default=None, compare=False, repr=False)  # MissionScenario
+    six_dof: bool = True         # predict with the mission's core where it can
+    refine_tol_nmi: float = 0.5  # the 6-DOF refinement's miss goal
+    refine_max_flights: int = 5  # its 6-DOF flights at most
 
     @classmethod
     def from_mission(cls, ms) -> "MissionPlanner":
@@ -188,15 +217,19 @@ class MissionPlanner:
                          bank_gains=controller_gains(g.controller), j2=pl.j2,
                          j2_radius_ft=pl.j_radius_ft)
         return cls(fm, burn.delta_v_ft_s, burn.accel_ft_s2, mission_schedule(ms),
-                   float(last.end_alt_ft or 100_000.0))
+                   float(last.end_alt_ft or 100_000.0), mission=ms)
 
     def landing_if_burn_now(self, state: dict, delta_v_ft_s: float | None = None,
                             events_seen=()) -> Plan:
         """Where the glider lands (crosses the mission's end altitude) if the burn starts at
-        the state frame's time; `delta_v_ft_s` defaults to the mission's burn; `events_seen`
-        (e.g. first_altitude_minimum) are not looked for again."""
-        r, v, t_s = eci_of_frame(state, self.model.omega_rad_s)
+        the state frame's time; `delta_v_ft_s` defaults to the mission's burn (0: no burn, the
+        orbit as flown); `events_seen`: the mission's events before the frame (e.g.
+        first_altitude_minimum), not looked for again."""
         dv = self._dv(delta_v_ft_s)
+        six = self._six_dof(state, None, dv, events_seen)
+        if six is not None:
+            return six
+        r, v, t_s = eci_of_frame(state, self.model.omega_rad_s)
         p = landing(self.model, r, v, t_s, t_s, dv, self.accel_ft_s2,
                     **self._kw(state, events_seen))
         return self._done(p, dv)
@@ -207,17 +240,74 @@ class MissionPlanner:
         """The burn start time (sim time, from the state frame's time over `window_s`, default
         one orbital period) whose landing is nearest the target (geodetic latitude, longitude
         rad), with the delta-V `delta_v_ft_s` (default the mission's burn); `Plan.miss_nmi`
-        says how near (the great circle on the sphere of the equatorial radius)."""
+        says how near (the great circle on the sphere of the equatorial radius). The point
+        mass scans the window; the 6-DOF (where it can fly) then moves the burn time by
+        Gauss-Newton steps on its own landing's offset from the target (the first tangent of
+        the landing's curve the point mass's, then the secant of two 6-DOF landings), at most
+        `refine_max_flights` flights, to `refine_tol_nmi`."""
         r, v, t_s = eci_of_frame(state, self.model.omega_rad_s)
         dv = self._dv(delta_v_ft_s)
-        p = best_burn_time(self.model, r, v, t_s, (target_lat_rad, target_lon_rad), dv,
-                           self.accel_ft_s2, window_s=window_s, scan_step_s=self.scan_step_s,
-                           **self._kw(state, events_seen))
-        return self._done(p, dv)
+        target = (target_lat_rad, target_lon_rad)
+        kw = self._kw(state, events_seen)
+        p = self._done(best_burn_time(self.model, r, v, t_s, target, dv, self.accel_ft_s2,
+                                      window_s=window_s, scan_step_s=self.scan_step_s, **kw), dv)
+        if not p.landed:
+            return p
+        first = self._six_dof(state, p.burn_start_s, dv, events_seen, target)
+        if first is None:
+            return p
+        # Gauss-Newton in one unknown on the landing point's offset from the target (x east,
+        # y north): the landing moves along a curve as the burn time changes (not only along
+        # the track: on an eccentric orbit a later burn enters steeper), its first tangent the
+        # point mass's, then the secant of the last two 6-DOF landings
+        pm_later = landing(self.model, r, v, t_s, p.burn_start_s + SLOPE_STEP_S, dv,
+                           self.accel_ft_s2, **kw)
+        if not pm_later.landed:
+            return first
+        tangent = (_offset(pm_later, target) - _offset(p, target)) / SLOPE_STEP_S
+        flights = [first]
+        while len(flights) < self.refine_max_flights:
+            q = flights[-1]
+            if q.miss_nmi <= self.refine_tol_nmi:
+                break
+            if len(flights) > 1:
+                q0 = flights[-2]
+                if q.burn_start_s != q0.burn_start_s:
+                    tangent = (_offset(q, target) - _offset(q0, target)) \
+                        / (q.burn_start_s - q0.burn_start_s)
+            tt = float(tangent @ tangent)
+            if tt == 0.0:
+                break
+            t_next = q.burn_start_s - float(_offset(q, target) @ tangent) / tt
+            if abs(t_next - q.burn_start_s) < 0.5 * self.mission.dt_s or t_next < t_s:
+                break
+            nxt = self._six_dof(state, t_next, dv, events_seen, target)
+            if nxt is None:
+                break
+            flights.append(nxt)
+        return min(flights, key=lambda q: q.miss_nmi)
 
     # -- internals
     def _dv(self, dv):
         return self.delta_v_ft_s if dv is None else float(dv)
+
+    def _six_dof(self, state, burn_start_s, dv, events_seen, target=None) -> Plan | None:
+        """The 6-DOF landing (None where it cannot start: the caller uses the point mass)."""
+        from instruments import deorbit_core
+
+        if not self.six_dof or self.mission is None:
+            return None
+        try:
+            end, t_burn = deorbit_core.landing(self.mission, state, burn_start_s=burn_start_s,
+                                               delta_v_ft_s=dv, events_seen=events_seen)
+        except deorbit_core.NotPredictable:
+            return None
+        lat, lon = math.radians(end["lat_deg"]), math.radians(end["lon_deg"])
+        miss = math.nan
+        if target is not None:
+            miss = float(geo.central_angle(target[0], target[1], lat, lon)) \
+                * self.model.radius_ft / NMI_FT
+        return Plan(t_burn, lat, lon, miss, None, dv, float(end["t_s"]), SIX_DOF)
 
     def _kw(self, state, events_seen):
         """The point mass's commands: those in force in the frame, the mission's still to come
@@ -234,9 +324,12 @@ class MissionPlanner:
 
     @staticmethod
     def _done(p: Plan, dv: float) -> Plan:
-        from dataclasses import replace
-
         return replace(p, delta_v_ft_s=dv, t_land_s=float(p.prediction.t_end_s[0]))
+
+
+def _offset(plan: Plan, target) -> np.ndarray:
+    """The landing's offset from the target (x east, y north, rad; azimuthal-equidistant)."""
+    return np.array(geo.local_xy(target[0], target[1], plan.lat_rad, plan.lon_rad), float)
 
 
 def mission_schedule(ms) -> tuple:

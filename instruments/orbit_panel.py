@@ -10,9 +10,13 @@ the burn time and delta-V that land nearest it.
 The planner is off the hot path, as the glider's predictor: from a session it runs inline at
 the first frame of every `predict_every_s` of sim time (a deterministic .rrd); live in a
 background process (instruments.prediction.Worker) at most every `predict_every_s` wall seconds.
+Live, the planner predicts with the mission's own 6-DOF core (instruments/deorbit_core.py);
+inline from a session with its point mass (a recording made in seconds); the map's label and
+the readout name the model.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -50,13 +54,24 @@ class PlannerJob:
     """The de-orbit planner for one state (picklable: it runs in a Worker's process): the
     mission's instruments.deorbit.MissionPlanner, "if burning now" with the mission's burn
     (`burning`; after the burn, the landing of the orbit flown, no burn) and, for a target
-    (lat, lon rad), the burn time that lands nearest it."""
+    (lat, lon rad), the burn time that lands nearest it. `six_dof`: predict with the mission's
+    6-DOF core where it can (the live panel's background process: seconds a call), else with
+    the point mass only (a session's inline ticks: milliseconds a call, so that a recording is
+    made in seconds); each plan names its model on the map and in the readout. A process's
+    first answer is the point mass's (within a second of the panel finding the server), the
+    6-DOF's from the next call on."""
     planner: object
     burning: bool
     target: tuple | None = None
+    six_dof: bool = False
+    calls: int = dataclasses.field(default=0, compare=False)
 
     def __call__(self, s: dict, events_seen=()):
         pl = self.planner
+        six = self.six_dof and self.calls > 0
+        self.calls += 1
+        if pl.six_dof != six:
+            pl = dataclasses.replace(pl, six_dof=six)
         seen = tuple(events_seen)
         now = pl.landing_if_burn_now(s, None if self.burning else 0.0, events_seen=seen)
         best = None
@@ -69,11 +84,11 @@ class PlannerJob:
 
 def _plan_summary(plan) -> dict | None:
     """What the panel draws of a deorbit.Plan (small, for the pipe)."""
-    if plan is None or plan.prediction.reason[0] != 1:
+    if plan is None or not plan.landed:
         return None
     return {"burn_start_s": plan.burn_start_s, "lat_deg": math.degrees(plan.lat_rad),
             "lon_deg": math.degrees(plan.lon_rad), "miss_nmi": plan.miss_nmi,
-            "t_end_s": plan.t_land_s}
+            "t_end_s": plan.t_land_s, "model": plan.model}
 
 
 class OrbitPanel:
@@ -122,7 +137,7 @@ class OrbitPanel:
     def job(self, phase_index: int) -> PlannerJob:
         burning = self.burn is not None and (self.burn_phase is None or phase_index <= self.burn_phase)
         burning = burning and self.burn_ended is None and self.burn_started is None
-        return PlannerJob(self.planner, burning, self.target)
+        return PlannerJob(self.planner, burning, self.target, six_dof=self.predict == "worker")
 
     def start_worker(self) -> None:
         if self.predict == "worker" and self.worker is None:
@@ -142,8 +157,10 @@ class OrbitPanel:
             if p is None:
                 rr.log(ent, rr.Clear(recursive=False))
             else:
+                # the map's label names the model that predicted (6-DOF or point mass)
                 rr.log(ent, rr.GeoPoints(lat_lon=[[p["lat_deg"], p["lon_deg"]]], colors=[col],
-                                         radii=ui(7.0)))
+                                         radii=ui(7.0)),
+                       rr.AnyValues(label=[f"{label} ({p.get('model', '')})"]))
         self.counts["predictions"] += 1
 
     def _plan_inline(self, s: dict) -> None:
@@ -210,7 +227,8 @@ class OrbitPanel:
             now = p.get("now")
             head = "**if burning now**" if p["burning"] else "**lands**"
             lines.append(head + (f" {now['lat_deg']:+.2f} / {now['lon_deg']:+.2f} deg at t "
-                                 f"{now['t_end_s']:,.0f} s" if now else " (no landing found)") +
+                                 f"{now['t_end_s']:,.0f} s ({now['model']})" if now
+                                 else " (no landing found)") +
                          f" *(planned at t {p['t_s']:,.0f} s)*")
             best = p.get("best")
             if best is not None:
@@ -218,7 +236,7 @@ class OrbitPanel:
                              f"{best['burn_start_s']:,.1f} s "
                              f"(in {best['burn_start_s'] - t:,.0f} s), delta-V "
                              f"{p['delta_v_ft_s']:,.0f} ft/s: lands {best['miss_nmi']:,.1f} n.mi. "
-                             "from it")
+                             f"from it ({best['model']})")
         return "\n\n".join(lines)
 
     def _burn_text(self, s: dict, t: float) -> str:

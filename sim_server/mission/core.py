@@ -419,6 +419,30 @@ class MissionSimulation(CommandQueue):
             "sub": self.sub.snapshot(),
         }
 
+    def start_in_phase(self, i: int, y, frame: int, cmd: CommandState, fired=()) -> None:
+        """Fly on from glider state `y` at frame `frame` in phase i with the commands `cmd` in
+        force, the mission's events `fired` already seen (a fast-time prediction from a live
+        state frame: instruments/deorbit_core.py). Phase i starts as a handover starts it
+        (its `phase` event, its burn if it has one); the mission's commands still to come
+        are those timed after `frame` and those waiting for an event not yet seen."""
+        if self.scenario.phases[i].core != "glider":
+            raise ValueError(f"phase {self.scenario.phases[i].name}: a prediction starts in a "
+                             "glider phase")
+        self.reset(new_epoch=False)          # the mission's schedule, from its own commands
+        self.events = []
+        self.applied = []
+        self._fired = [e for e in fired if e in SCHEDULABLE_EVENTS]
+        self.pending = [p for p in self.pending if p[0] > frame]
+        self.event_pending = [p for p in self.event_pending if p[0] not in self._fired]
+        self.frame = frame
+        sub = self._new_core(i)
+        sub.start_at(list(y), self._step_index(), cmd)
+        self.sub = sub
+        self.phase_index = i
+        sub.lat0_rad, sub.lon0_rad = self.phase_origin = list(_position_lat_lon(sub))
+        self._n_sub_events = 0
+        self._enter(i)
+
     def restore(self, d: dict, new_epoch: bool = True) -> None:
         i = d["phase_index"]
         sub = self._new_core(i)
