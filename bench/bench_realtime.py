@@ -5,7 +5,12 @@
 Runs, in the same run and at the same time: (1) `udoftt serve case3` at 1x, 100 Hz, state
 published every frame, recording on, with a client that puts a command every 0.5 s and times
 until the first state frame showing it; (2) a bare 100 Hz loop (the same Pacer, no work) as
-the machine's own noise floor (docs/design.md 10: virtual machines stall whole processes). Then the
+the machine's own noise floor (docs/design.md 10: virtual machines stall whole processes), which
+also times a fixed small workload (a 300-iteration Python loop) right after each wake-up and the
+same workload back to back: the wake-up's cost on this machine, the floor under the server's CPU
+per frame. The server's figure is thread CPU from the pacer's return to the frame's end (step,
+commands, publish, record); the process's CPU per frame (every thread, the pacer's spin and
+Zenoh's threads included) is printed beside it. Then the
 highest sustained speed factor: the server at `--speed max` for 10 s, under each kernel
 (`--speed-max-only` skips the 1x part; `--kernel` picks the kernel of the 1x part).
 """
@@ -29,12 +34,24 @@ BARE = """
 import json, sys, time
 from sim_server.server.pacing import Pacer
 p = Pacer(100.0, 1.0)
-lat = []
+lat, woken, tight = [], [], []
+def work():
+    s = 0
+    for i in range(300):
+        s += i
 end = time.monotonic() + float(sys.argv[1])
 while time.monotonic() < end:
     l, _ = p.wait_for_next()
     lat.append(l)
-json.dump({"lateness_s": lat, "overruns_total": p.overruns_total, "slips": p.slips}, open(sys.argv[2], "w"))
+    c0 = time.thread_time()
+    work()
+    woken.append(time.thread_time() - c0)
+for _ in range(len(woken)):
+    c0 = time.thread_time()
+    work()
+    tight.append(time.thread_time() - c0)
+json.dump({"lateness_s": lat, "overruns_total": p.overruns_total, "slips": p.slips,
+           "woken_s": woken, "tight_s": tight}, open(sys.argv[2], "w"))
 """
 
 
@@ -123,7 +140,13 @@ def realtime(a, tmp):
     print(f"bare loop: {len(B):,} frames, overruns {b['overruns_total']}, slips {b['slips']}, "
           f"lateness p50 {ms(pct(B, .5)):.3f} ms, p99 {ms(pct(B, .99)):.3f} ms, max {ms(max(B)):.1f} ms, "
           f">1 ms late {100 * sum(x > 1e-3 for x in B) / len(B):.2f} %")
-    print(f"CPU per frame: p50 {ms(pct(C, .5)):.3f} ms, p99 {ms(pct(C, .99)):.3f} ms, max {ms(max(C)):.2f} ms")
+    print(f"CPU per frame: p50 {ms(pct(C, .5)):.3f} ms, p99 {ms(pct(C, .99)):.3f} ms, max {ms(max(C)):.2f} ms; "
+          f"process CPU per frame (all threads, the pacer's spin included) "
+          f"{ms(srv['process_cpu_s'] / srv['frames']):.3f} ms")
+    wk, tt = pct(b["woken_s"], .5), pct(b["tight_s"], .5)
+    print(f"wake-up floor: a 300-iteration loop costs p50 {1e6 * wk:.1f} us right after the 100 Hz "
+          f"wake-up, {1e6 * tt:.1f} us back to back (x{wk / tt:.1f}); load average "
+          f"{os.getloadavg()[0]:.2f} (a shared machine inflates both)")
     print(f"command latency ({len(lat_ms)} commands): p50 {pct(lat_ms, .5):.2f} ms "
           f"({pct(lat_ms, .5) / 10:.2f} frames), p99 {pct(lat_ms, .99):.2f} ms ({pct(lat_ms, .99) / 10:.2f} frames)")
 

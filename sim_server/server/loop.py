@@ -332,6 +332,7 @@ class Server:
         """Publish every frame up to MAX_PUBLISH_FPS frames per wall second, every n-th above.
         At speed max the rate is what the loop achieves: measured (`fps`) every
         EVERY_REMEASURE_S by `_remeasure_every`, guessed before the first measurement."""
+        self._speed_label = self._speed_value()      # the state frame's `speed`, per frame
         if self.pacer.speed is not None:
             fps = self.rate_hz * self.pacer.speed
         elif fps is None:
@@ -377,6 +378,7 @@ class Server:
         self._drain_commands()
         self._events_sent = len(sim.events)        # a resumed core's history is not news
         self._publish_frame(force=True)
+        self._process_cpu0 = time.process_time()    # stats_dump: every thread's CPU, the spin too
         last_stats = last_idle_pub = time.monotonic()
         try:
             while not self._stop.is_set():
@@ -398,7 +400,8 @@ class Server:
                         sim.step_frame()
                         n = 1
                     self._frames_stepped += n
-                    self._drain_commands()
+                    if self._cmds:
+                        self._drain_commands()
                     self._after_frame()
                     # CPU per frame: a batch's share per frame it stepped
                     self._cpu.append((time.thread_time() - c0) / max(1, n))
@@ -482,7 +485,7 @@ class Server:
             out = sim.outputs()
             return tuple(out.get(k) for k in _LIMIT_FIELDS), self._pack_state(out)
         # the tail's fields that change only at a command or a control (frame_codec.TAIL_KEYS)
-        slow = (sim.epoch, sim.cmd.guidance_mode, self._speed_value(), self.every,
+        slow = (sim.epoch, sim.cmd.guidance_mode, self._speed_label, self.every,
                 "ended" if sim.ended else self.run_state, sim.last_command)
         if self._fused:
             section, values = sim.observed_section()
@@ -857,6 +860,8 @@ class Server:
             self._all_cpu += self._cpu
             with open(self.stats_dump, "w") as f:
                 json.dump({"lateness_s": self._all_lateness, "cpu_s": self._all_cpu,
+                           "process_cpu_s": time.process_time() - getattr(self, "_process_cpu0",
+                                                                          time.process_time()),
                            "overruns_total": self.pacer.overruns_total, "slips": self.pacer.slips,
                            "frames": self._frames_stepped}, f)
             self.stats_dump = None
