@@ -82,6 +82,11 @@ def observe_constants(scenario: Scenario, lat0_rad: float, lon0_rad: float,
     return k
 
 
+def load_factor_g(qbar, cx, cy, cz, ws):
+    """The aerodynamic load factor (g): |force coefficients| times qbar over wing loading."""
+    return qbar * math.sqrt(cx * cx + cy * cy + cz * cz) / ws
+
+
 def derived_values(rv, heat_load, cmd, kc):
     """The published quantities (OBSERVED_FIELDS order) from the raw vector `rv`, the heat
     load state, the commands in force and the constants `kc` (observe_constants)."""
@@ -131,7 +136,7 @@ def derived_values(rv, heat_load, cmd, kc):
     o[36], o[37], o[38] = rv[25] * d, rv[26] * d, rv[27] * d
     o[39], o[40], o[41], o[42], o[43] = rv[28], rv[29], qbar, rv[31], heat_load
     o[44], o[45], o[46] = qbar * cx / ws, qbar * cy / ws, qbar * cz / ws
-    o[47] = qbar * math.sqrt(cx * cx + cy * cy + cz * cz) / ws
+    o[47] = load_factor_g(qbar, cx, cy, cz, ws)
     o[48], o[49] = cl, cd
     o[50] = cl / cd if cd != 0.0 else 0.0
     o[51], o[52] = qbar * cl / ws, qbar * cd / ws

@@ -439,6 +439,43 @@ def test_peak_sample_is_the_outputs_values_bit_for_bit(kernel, formulation):
     assert n > 1000
 
 
+@pytest.mark.parametrize("kernel", ["python", "numba"])
+def test_campaign_peak_values_are_the_observed_values_bit_for_bit(kernel):
+    """The campaign kernel's lean sample (glider_campaign.peak_values: one evaluation of the
+    dynamics, no outputs vector) is observe_state's t, alt, v_rel, heating rate, qbar and
+    load factor at every frame of a flight with a dispersed vehicle, on the sphere and on the
+    ellipsoid, under both kernels."""
+    import numpy as np
+
+    from sim_server import kernel as kernels
+    from sim_server.kernel import glider_campaign as gc
+    from sim_server.kernel.glider_observe import observe_state
+    from sim_server.outputs import OBSERVED_OFFSET
+    from sim_server.scenario.loader import load_scenario
+    from sim_server.simulation import Simulation
+
+    idx = [OBSERVED_OFFSET[k] for k in ("t_s", "alt_ft", "v_rel_ft_s", "heat_btu_ft2_s",
+                                        "qbar_psf", "load_factor_g")]
+    peak, obs = gc.peak_values, observe_state
+    if kernel == "numba":
+        peak, obs = kernels.compile(gc.peak_values), kernels.compile(observe_state)
+    for shape in ("sphere", "wgs84"):
+        sc = load_scenario("case3", ['integration.dt="0.5 s"', 'integration.frame_rate="2 Hz"',
+                                     f'model.shape="{shape}"', 'vehicle.wing_loading="24 psf"',
+                                     'stop.time="900 s"'])
+        sim = Simulation(sc, kernel)
+        n = 0
+        while sim.step_frame():
+            st = np.array(sim._st, dtype=np.float64)
+            kc, prm = np.asarray(sim._kc, dtype=np.float64), np.asarray(sim._kprm, np.float64)
+            t = sim.t_s
+            cmd = (st[gc.CMD], st[gc.CMD + 1], st[gc.CMD + 2])
+            v = obs(st, prm, kc, t, cmd)
+            assert tuple(peak(st, prm, kc, t)) == tuple(v[i] for i in idx), (shape, sim.frame)
+            n += 1
+        assert n > 1000, n
+
+
 SAMPLED = """
 [scenario]
 name = "sampled"

@@ -388,6 +388,18 @@ def production_terms(t, y, cmd, prm):
     return rates, aux
 
 
+# positions in production_terms' rates and aux that a sampler reads without production_raw
+# (sim_server/kernel/glider_campaign.py)
+RATE_HEAT = 13
+AUX_ALT, AUX_V_N, AUX_V_E, AUX_V_D, AUX_QBAR, AUX_CX, AUX_CZ = 0, 7, 8, 9, 21, 22, 23
+
+
+def relative_speed_ft_s(v_n, v_e, v_d):
+    """|V| relative to the rotating planet from its north, east and down components."""
+    v_rel_h = math.sqrt(v_n * v_n + v_e * v_e)
+    return math.sqrt(v_rel_h * v_rel_h + v_d * v_d)
+
+
 def production_raw(t, y, rates, aux, prm):
     """The raw vector (sim_server.outputs.RAW_KEYS order) of one evaluation: the quantities
     the outputs are derived from, from the state and production_terms' rates and aux."""
@@ -398,8 +410,7 @@ def production_raw(t, y, rates, aux, prm):
      l11, l12, l13, l21, l22, l23, l31, l32, l33, lat) = aux
     vx, vy, vz = y[3], y[4], y[5]
     p, q, r = y[10], y[11], y[12]
-    v_rel_h = sqrt(v_n * v_n + v_e * v_e)
-    v_rel = sqrt(v_rel_h * v_rel_h + v_d * v_d)
+    v_rel = relative_speed_ft_s(v_n, v_e, v_d)
     rv = new_vector(N_RAW)
     rv[0], rv[1], rv[2] = t, alt_ft, r_ft
     rv[3], rv[4] = lat, atan2(slon, clon) - omega * t       # the earth-fixed longitude

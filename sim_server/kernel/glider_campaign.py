@@ -5,7 +5,8 @@ of kernel calls (one per command, event and the end) instead of one per sample.
 A sample is what `udoftt run --out x.csv --every S` writes a row for: the start, the first frame
 boundary at or after every S seconds of sim time, and the end (sim_server/fast_time.py). Each
 one updates the run's peaks (heating rate, dynamic pressure, load factor: the published values,
-sim_server/kernel/glider_observe.py) and, every `trace_every` seconds, the h-V trace.
+sim_server/kernel/glider_observe.py's, from one evaluation of the dynamics: `peak_values`)
+and, every `trace_every` seconds, the h-V trace.
 
 The kernel samples only the frame boundaries strictly between its start and `k_end`: those are
 the boundaries where nothing happens in Python (no command due; Simulation.step_frames stops the
@@ -18,11 +19,13 @@ Plain Python on flat vectors, the reference under CPython and compiled by
 """
 from __future__ import annotations
 
+from sim_server.dynamics.production import (AUX_ALT, AUX_CX, AUX_CZ, AUX_QBAR, AUX_V_D,
+                                            AUX_V_E, AUX_V_N, RATE_HEAT, production_terms,
+                                            relative_speed_ft_s)
 from sim_server.kernel.frame_parts import (CMD, F_DT, F_FINE_DT, F_HAS_FINE, F_K_FINE,
-                                           F_N_FINE, K)
-from sim_server.kernel.glider_frame import glider_step
-from sim_server.kernel.glider_observe import observe_state
-from sim_server.outputs import OBSERVED_OFFSET
+                                           F_N_FINE, K, Y)
+from sim_server.kernel.glider_frame import N_Y, glider_step
+from sim_server.outputs import K_WS, load_factor_g
 from sim_server.stepgrid import grid_time
 
 # --- the sampler vector smp
@@ -35,12 +38,6 @@ N_SMP = 5
 
 # the peaks: heating rate, dynamic pressure, load factor (Simulation.peak_sample's order)
 N_PEAKS = 3
-_I_T = OBSERVED_OFFSET["t_s"]
-_I_ALT = OBSERVED_OFFSET["alt_ft"]
-_I_V = OBSERVED_OFFSET["v_rel_ft_s"]
-_I_HEAT = OBSERVED_OFFSET["heat_btu_ft2_s"]
-_I_QBAR = OBSERVED_OFFSET["qbar_psf"]
-_I_G = OBSERVED_OFFSET["load_factor_g"]
 
 
 def take_sample(t, alt, v_rel, heat, qbar, g, ended, smp, peaks, trace_v, trace_h):
@@ -61,11 +58,23 @@ def take_sample(t, alt, v_rel, heat, qbar, g, ended, smp, peaks, trace_v, trace_
         smp[S_NEXT_TRACE] += smp[S_TRACE_EVERY]
 
 
+def peak_values(st, prm, kc, t):
+    """(t, alt_ft, v_rel_ft_s, heat_btu_ft2_s, qbar_psf, load_factor_g) of the kernel state st
+    at time t, its commands in force: glider_observe's values, bit for bit, from one
+    evaluation of the dynamics and the outputs' two formulas for them, without the rest of
+    the outputs (a run takes a sample every few steps)."""
+    rates, aux = production_terms(t, st[Y:Y + N_Y], (st[CMD], st[CMD + 1], st[CMD + 2]), prm)
+    qbar = aux[AUX_QBAR]
+    v_rel = relative_speed_ft_s(aux[AUX_V_N], aux[AUX_V_E], aux[AUX_V_D])
+    # the outputs' side force coefficient is 0 (production_raw)
+    g = load_factor_g(qbar, aux[AUX_CX], 0.0, aux[AUX_CZ], kc[K_WS])
+    return t, aux[AUX_ALT], v_rel, rates[RATE_HEAT], qbar, g
+
+
 def sample_state(st, prm, kc, t, ended, smp, peaks, trace_v, trace_h):
     """take_sample of the kernel state st at time t (its commands in force)."""
-    v = observe_state(st, prm, kc, t, (st[CMD], st[CMD + 1], st[CMD + 2]))
-    take_sample(v[_I_T], v[_I_ALT], v[_I_V], v[_I_HEAT], v[_I_QBAR], v[_I_G], ended, smp,
-                peaks, trace_v, trace_h)
+    t, alt, v_rel, heat, qbar, g = peak_values(st, prm, kc, t)
+    take_sample(t, alt, v_rel, heat, qbar, g, ended, smp, peaks, trace_v, trace_h)
 
 
 def next_sample_after(smp, t):
