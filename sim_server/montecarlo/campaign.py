@@ -172,57 +172,65 @@ def fly_campaign(campaign: Campaign, dispersions, executor, out_dir: str,
     (flight.fly_runs), so the driver only writes lines. Returns False when interrupted
     (Ctrl-C): the chunks in flight are finished and kept, the others are not started (a second
     Ctrl-C drops them)."""
-    todo = [i for i in [NOMINAL] + list(range(campaign.runs)) if i not in done]
-    runs_path = os.path.join(out_dir, "runs.jsonl")
-    pending = {}
-    at = 0
-    for k in chunk_sizes(len(todo), workers or os.cpu_count() or 1):
-        runs = []
-        for i in todo[at:at + k]:
-            values, items = run_items(campaign, dispersions, i)
-            runs.append((i, values, items))
-        at += k
-        f = executor.submit(fly_runs, campaign.scenario, runs, campaign.sample_every_s,
-                            campaign.trace_every_s, kernel)
-        pending[f] = len(runs)
-    n_done = sum(1 for i in done if i != NOMINAL)
-    completed = True
-    with open(runs_path, "a") as fh:
-        def record(f) -> None:
-            nonlocal n_done
-            del pending[f]
-            lines = f.result()
-            fh.write("".join(line + "\n" for _i, line in lines))
-            fh.flush()
-            for i, line in lines:
-                done[i] = json.loads(line)
-                if i != NOMINAL:
-                    n_done += 1
-            if progress is not None:
-                progress.update(n_done)
+    # Ctrl-C is counted, not raised: a KeyboardInterrupt between writing a chunk's lines and
+    # keeping its records would leave runs.jsonl and the table disagreeing (seen in a test)
+    sigints: list[int] = []
+    try:
+        old_handler = signal.signal(signal.SIGINT, lambda signum, _frame: sigints.append(signum))
+    except ValueError:                  # not the main thread: Ctrl-C is not ours to take
+        old_handler = None
+    try:
+        todo = [i for i in [NOMINAL] + list(range(campaign.runs)) if i not in done]
+        runs_path = os.path.join(out_dir, "runs.jsonl")
+        pending = {}
+        at = 0
+        for k in chunk_sizes(len(todo), workers or os.cpu_count() or 1):
+            runs = []
+            for i in todo[at:at + k]:
+                values, items = run_items(campaign, dispersions, i)
+                runs.append((i, values, items))
+            at += k
+            f = executor.submit(fly_runs, campaign.scenario, runs, campaign.sample_every_s,
+                                campaign.trace_every_s, kernel)
+            pending[f] = len(runs)
+        n_done = sum(1 for i in done if i != NOMINAL)
+        completed = True
+        with open(runs_path, "a") as fh:
+            def record(f) -> None:
+                nonlocal n_done
+                del pending[f]
+                if f.cancelled():
+                    return
+                lines = f.result()
+                fh.write("".join(line + "\n" for _i, line in lines))
+                fh.flush()
+                for i, line in lines:
+                    done[i] = json.loads(line)
+                    if i != NOMINAL:
+                        n_done += 1
+                if progress is not None:
+                    progress.update(n_done)
 
-        try:
-            while pending:
-                finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
-                for f in finished:
-                    record(f)
-        except KeyboardInterrupt:
-            completed = False
-            for f in list(pending):
-                if f.cancel():
-                    del pending[f]
-            if stop_note is not None:
-                stop_note(sum(pending.values()))
-            try:
-                while pending:
-                    finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+            def drain(until_sigints: int) -> None:
+                # the timeout only looks at the Ctrl-C count now and then
+                while pending and len(sigints) < until_sigints:
+                    finished, _ = wait(list(pending), timeout=0.2,
+                                       return_when=FIRST_COMPLETED)
                     for f in finished:
-                        if f.cancelled():
-                            del pending[f]
-                        else:
-                            record(f)
-            except KeyboardInterrupt:
-                pass
+                        record(f)
+
+            drain(1)
+            if pending:                 # Ctrl-C with runs left
+                completed = False
+                for f in list(pending):
+                    if f.cancel():
+                        del pending[f]
+                if stop_note is not None:
+                    stop_note(sum(pending.values()))
+                drain(2)            # a second Ctrl-C drops the chunks still in flight
+    finally:
+        if old_handler is not None:
+            signal.signal(signal.SIGINT, old_handler)
     return completed
 
 
