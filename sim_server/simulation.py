@@ -342,8 +342,14 @@ class Simulation(CommandQueue):
 
     def _gamma_hold(self) -> None:
         """Guidance at the frame boundary: the bank command from the state (sim_server.guidance);
-        a pure function of the state and the commands in force, so it needs no snapshot."""
-        out = self.outputs_at(self.t_s, self.y, self.cmd.as_tuple())
+        a pure function of the state and the commands in force, so it needs no snapshot.
+        The production glider reads its inputs from `observe()` (compiled under the numba
+        kernel, the same bits as `outputs_at`: tests/test_observe_kernel.py) with no dict: this
+        runs at every frame of gamma_hold, and the dict was most of a fast-time re-entry."""
+        if self._prm is not None:
+            out = _GammaHoldInputs(self.observe())
+        else:
+            out = self.outputs_at(self.t_s, self.y, self.cmd.as_tuple())
         m = self.scenario.model
         if self.planet.flattening != 0.0:       # geodetic latitude: r from the position
             p = out["pos_ecef_ft"]
@@ -750,6 +756,18 @@ class Simulation(CommandQueue):
         self.end_last_above = plain(d.get("end_last_above"))
         self.end_crossing = plain(d.get("end_crossing"))
         self._kernel_push()
+
+
+class _GammaHoldInputs:
+    """The observed values gamma_hold reads, by name, from an OBSERVED_FIELDS vector."""
+    __slots__ = ("_v",)
+
+    def __init__(self, v):
+        self._v = v
+
+    def __getitem__(self, name: str):
+        i = OBSERVED_OFFSET[name]
+        return self._v[i:i + 3] if name == "pos_ecef_ft" else self._v[i]
 
 
 class _ListView:
