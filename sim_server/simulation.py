@@ -661,6 +661,7 @@ class Simulation(CommandQueue):
         if len(offsets) != len(self._obs):
             raise ValueError(f"{len(offsets)} float offsets for {len(self._obs)} observed values")
         self._b = np.frombuffer(bytearray(template), dtype=np.uint8)
+        self._b_view = memoryview(self._b)    # the section, read without a copy of its own
         served_frame.set_byte_offsets(self._c, offsets)
         self._kargs = (self._w, self._c, self._b)
         self._w[served_frame.W_OBSERVE] = 1.0
@@ -669,14 +670,15 @@ class Simulation(CommandQueue):
         return True
 
     def observed_section(self) -> tuple:
-        """(section, values): this boundary's frame buffer as bytes (attach_frame_buffer) and
-        its observed values (a numpy view, valid until the next frame). Observed by the served
-        frame that stepped here, or now when Python changed something since."""
+        """(section, values): this boundary's frame buffer (attach_frame_buffer) as a
+        memoryview and its observed values (a numpy view), both valid until the next frame.
+        Observed by the served frame that stepped here, or now when Python changed something
+        since."""
         if not self._obs_ready:
             self._kernel_sync_in()            # the state and the commands into the kernel
             self._kobs(*self._kargs)
             self._obs_ready = True
-        return self._b.tobytes(), self._obs
+        return self._b_view, self._obs
 
     def peak_sample(self) -> tuple:
         """(t_s, alt_ft, v_rel_ft_s, heat_btu_ft2_s, qbar_psf, load_factor_g) of the current

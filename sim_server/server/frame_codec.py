@@ -9,9 +9,9 @@ packed once; per frame the floats go into one precompiled struct with the keys (
 by the compiled served frame), the frame number and the wall time are packed, and the tail's
 other fields, which change only at a command or a control, are packed once per change. No dict
 and no tail map is built per frame: after the frame's sleep every Python object touched is a
-cache miss (docs/kernel.md, "Serving a frame"). The bytes are exactly what msgpack gives for the
-same dict in the same order (tests/test_observe_kernel.py), so every reader decodes the same
-map as before.
+cache miss (docs/kernel.md, "Serving a frame at 100 Hz"). The bytes are exactly what msgpack
+gives for the same dict in the same order (tests/test_observe_kernel.py), so every reader
+decodes the same map as before.
 """
 from __future__ import annotations
 
@@ -75,16 +75,16 @@ class StateFrameCodec:
         args[1::2] = values
         return self._head + self._struct.pack(*args) + self._tail(frame, wall_time_s, slow)
 
-    def pack_section(self, section: bytes, frame: int, wall_time_s: float, slow: tuple) -> bytes:
-        """The frame from `section`, the template of `float_layout` with the floats written
-        in: the same bytes as `pack` of the same values."""
-        return section + self._tail(frame, wall_time_s, slow)
-
-    def _tail(self, frame: int, wall_time_s: float, slow: tuple) -> bytes:
+    def pack_section(self, section, frame: int, wall_time_s: float, slow: tuple) -> bytes:
+        """The frame from `section` (bytes or a buffer), the template of `float_layout` with
+        the floats written in: the same bytes as `pack` of the same values, copied once."""
         if slow != self._slow:
             self._pack_slow(slow)
-        return b"".join((self._k_frame, self._pk.pack(frame), self._mid,
+        return b"".join((section, self._k_frame, self._pk.pack(frame), self._mid,
                          _WALL.pack(wall_time_s), self._rest))
+
+    def _tail(self, frame: int, wall_time_s: float, slow: tuple) -> bytes:
+        return self.pack_section(b"", frame, wall_time_s, slow)
 
     def _pack_slow(self, slow: tuple) -> None:
         """The tail's bytes around the frame number and the wall time: epoch and guidance mode
