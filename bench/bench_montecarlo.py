@@ -22,7 +22,9 @@
   empty task on either engine.
 
 Each subset campaign is repeated `--repeats` times (default 3): medians, and the ratios per
-repeat (measured side by side in this run).
+repeat. The 1-worker and 2-worker pools are up together and their campaigns interleaved (1
+worker, 2 workers, then JSBSim's ball after each `--eff-runs` pair), so a drift in the load of
+a shared machine moves both sides of a repeat's ratio alike.
 
 Every campaign goes through sim_server.montecarlo.campaign.fly_campaign, the code path of
 `udoftt montecarlo`. Timing on a shared machine is noisy: read the ratios, measured in one run.
@@ -180,16 +182,33 @@ def main() -> None:
     print(f"  CPU a run, one process: samples in the compiled loop {c_in:.1f} ms, from Python "
           f"{c_py:.1f} ms ({c_py / c_in:.2f}x)")
     walls, res, rtt = {}, {}, {}
-    for k in (1, 2):
-        with mc.local_executor(k) as ex:
+    balls = []
+    if not a.no_jsbsim:
+        from bench_steps import bench_jsbsim
+
+    def ball() -> float:
+        cwd = os.getcwd()
+        try:
+            return bench_jsbsim()
+        finally:
+            os.chdir(cwd)
+
+    # both pools at once, their campaigns interleaved (1 worker, 2 workers, JSBSim, again):
+    # a drift of the machine's load moves both sides of each repeat's ratio alike
+    with mc.local_executor(1) as ex1, mc.local_executor(2) as ex2:
+        pools = {1: ex1, 2: ex2}
+        for k, ex in pools.items():
             warm(ex, k)
             rtt[k] = task_round_trip_ms(ex)
-            for n in (a.subset, a.eff_runs):
-                walls[k, n] = []
-                for _ in range(a.repeats):
+        for n in (a.subset, a.eff_runs):
+            for _ in range(a.repeats):
+                for k, ex in pools.items():
                     w, steps, done = campaign(n, ex, folder, k)
-                    walls[k, n].append(w)
+                    walls.setdefault((k, n), []).append(w)
                     res[k, n] = (steps, done)
+                if not a.no_jsbsim and n == a.eff_runs:
+                    balls.append(ball())
+    for k in (1, 2):
         for n in (a.subset, a.eff_runs):
             w = _median(walls[k, n])
             print(f"  {k} local worker(s): {n + 1} runs in {w:.2f} s ({_spread(walls[k, n])}), "
@@ -202,19 +221,13 @@ def main() -> None:
         print(f"  parallel efficiency, 2 workers, {n + 1} runs: "
               f"{_median(walls[1, n]) / (2 * _median(walls[2, n])):.3f} of the medians; per "
               f"repeat {', '.join(f'{e:.3f}' for e in effs)} (goal >= 0.9)")
-    if not a.no_jsbsim:
-        from bench_steps import bench_jsbsim
-
-        cwd = os.getcwd()
-        try:
-            balls = [bench_jsbsim() for _ in range(a.repeats)]
-        finally:
-            os.chdir(cwd)
+    if balls:
         for n in (a.eff_runs, a.subset):
             per_core = [res[1, n][0] / w for w in walls[1, n]]
             ratios = [c / b for c, b in zip(per_core, balls)]
             print(f"  vehicle-steps/s per core, {n + 1}-run campaign on 1 worker: "
-                  f"{_median(per_core):,.0f}, JSBSim ball {_median(balls):,.0f} (medians): "
+                  f"{_median(per_core):,.0f}, JSBSim ball {_median(balls):,.0f} (medians, ball "
+                  f"run after each {a.eff_runs + 1}-run pair): "
                   f"{_median(per_core) / _median(balls):.2f}x; per repeat "
                   f"{', '.join(f'{r:.2f}' for r in ratios)}x (goal >= 5x)")
     n_sub = a.subset + 1
