@@ -79,7 +79,7 @@ def landing(ms, state: dict, *, burn_start_s: float | None = None,
     before the frame (they do not fire again); returns the mission's `end` crossing
     (its outputs at the end altitude: lat_deg geodetic, lon_deg, t_s, heading_deg ...) and the
     burn's start time, or raises NotPredictable."""
-    from sim_server.mission.core import MissionSimulation
+    from sim_server.mission.core import MissionSimulation, mission_planet
 
     seen = tuple(events_seen)
     i_burn = burn_phase_index(ms)
@@ -117,7 +117,7 @@ def landing(ms, state: dict, *, burn_start_s: float | None = None,
             raise NotPredictable(f"a later burn from a frame at {t_frame:g} s needs the coast "
                                  "phase before the burn")
     sim = MissionSimulation(replace(ms, phases=tuple(phases)), kernel_name=kernel_name)
-    omega = sim._glider_scn[start_phase].model.rotation_rate_rad_s
+    omega = mission_planet(ms).rotation_rate_rad_s
     sim.start_in_phase(start_phase, glider_state_of_frame(state, omega), frame,
                        commands_of_frame(ms, state, seen), fired=seen)
     while not sim.ended:
