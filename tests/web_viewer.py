@@ -131,17 +131,22 @@ class SimClock:
         return float(np.interp(wall, w, t))
 
     def wall_at(self, sim_t: float) -> float:
-        """When the server reached sim_t (its sim time never goes back within one run)."""
+        """When the server reached sim_t (its sim time never goes back within one run; for the
+        time it waited paused at, the moment it left it)."""
         w, t = np.array(self.samples).T
-        return float(np.interp(sim_t, t, w))
+        i0 = int(np.nonzero(t == t[0])[0][-1])
+        return float(np.interp(sim_t, t[i0:], w[i0:]))
 
 
 def readout_sim_t(png: str, box, work_dir) -> float | None:
     """The sim time the panel's readout shows in a screenshot: the readout's tile cropped
-    (box: left, top, right, bottom in page pixels), 3x upscaled, read by tesseract."""
+    (box: left, top, right, bottom in page pixels; None: the png is that box already), 3x
+    upscaled, read by tesseract."""
     from PIL import Image
 
-    img = Image.open(png).convert("L").crop(box)
+    img = Image.open(png).convert("L")
+    if box is not None:
+        img = img.crop(box)
     img = img.resize((img.width * 3, img.height * 3), Image.LANCZOS)
     out = os.path.join(str(work_dir), "readout.png")
     img.save(out)
@@ -172,18 +177,22 @@ def find_readout_box(png: str, work_dir, pad=(12, 8, 360, 40)):
     return None
 
 
-def screenshots(page, seconds: float, every_s: float, out_dir, prefix: str = "shot"):
-    """[(wall time the screenshot returned, png path)], one every `every_s` for `seconds`.
-    (Chromium's screencast, CDP Page.startScreencast, sends no new frame while only the
-    viewer's WebGL canvas changes, so it cannot follow the viewer.) A screenshot shows a frame drawn before it
-    returned, so its return time is a conservative stamp (the lag it gives is an upper bound)."""
+def screenshots(page, seconds: float, every_s: float, out_dir, prefix: str = "shot", clip=None):
+    """[(wall time asked, wall time returned, png path)], one every `every_s` for `seconds`;
+    `clip` (left, top, right, bottom page pixels): only that box. (Chromium's screencast, CDP
+    Page.startScreencast, sends no new frame while only the viewer's WebGL canvas changes, so
+    it cannot follow the viewer.)"""
     shots = []
+    kw = {}
+    if clip is not None:
+        kw["clip"] = {"x": clip[0], "y": clip[1], "width": clip[2] - clip[0],
+                      "height": clip[3] - clip[1]}
     end = time.time() + seconds
     while time.time() < end:
         t0 = time.time()
         path = os.path.join(str(out_dir), f"{prefix}-{len(shots):03d}.png")
-        page.screenshot(path=path, timeout=120_000)
-        shots.append((time.time(), path))
+        page.screenshot(path=path, timeout=120_000, **kw)
+        shots.append((t0, time.time(), path))
         page.wait_for_timeout(max(0.0, every_s - (time.time() - t0)) * 1000.0)
     return shots
 
@@ -198,39 +207,70 @@ window.requestAnimationFrame = (cb) => _raf((t) => { window.__frames++; cb(t); }
 
 
 def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id="live",
-               every_s: float = 1.0, server_args=(), panel_args=()):
+               every_s: float = 1.0, server_args=(), panel_args=(), join: str = "start",
+               viewport=(1280, 800), first_render_timeout_s: float = 60.0):
     """A real `udoftt serve SCENARIO --speed SPEED`, `udoftt panel --connect --web --save` on
-    it, and the web viewer opened in headless chromium while the flight is under way, watched
-    for `watch_s` wall seconds, a screenshot every `every_s`. Each screenshot's readout is read
-    (OCR) after the watch, so tesseract takes no CPU from the viewer meanwhile. Returns a dict:
-    first_render_s (page opened -> the first screenshot with a readable sim t), lags [(wall,
-    shown sim t, server sim t, lag in sim s, lag in wall s)] while the server flies, shown,
-    frames, viewer_fps (frames the page drew a second), the .rrd path and the load average."""
+    it, and the web viewer in headless chromium, watched for `watch_s` wall seconds of flight,
+    a screenshot of the readout every `every_s`.
+
+    join "start": the page is opened while the server waits paused at t 0 (a user opening the
+    panel, then starting the flight); once the readout shows (first_render_s: from opening the
+    page), the server is resumed, so the whole flight is watched. join "mid": the server is
+    resumed first and the page opened while the flight is under way (the viewer then takes in
+    the history first).
+
+    The readout's box is found by tesseract on a whole-page screenshot; from then on only that
+    box is shot (a small clip, so a screenshot takes little from the viewer) and read after the
+    watch. Each screenshot is stamped when it was asked for and when it returned: the frame it
+    shows was drawn in between, so the lag from the return stamp is an upper bound and from the
+    request stamp a lower one. Returns a dict: first_render_s, lags [(wall returned, shown sim
+    t, server sim t then, lag in sim s, lag in wall s (upper), lag in wall s (lower))] while the
+    server flies, shown, frames, viewer_fps, the .rrd path and the load average."""
     from playwright.sync_api import sync_playwright
 
     from tests.server_harness import ServerProcess
 
+    assert join in ("start", "mid"), join
     rrd = os.path.join(str(tmp_path), f"{scenario}-live.rrd")
     srv = ServerProcess(scenario, tmp_path, "--speed", str(speed), "--paused", *server_args,
                         sim_id=sim_id)
     clock = None
-    out = {"rrd": rrd, "load_before": os.getloadavg()}
+    out = {"rrd": rrd, "load_before": os.getloadavg(), "join": join, "viewport": viewport}
+    frames, box, t_open, first = [], None, None, None
     try:
         with web_panel("--connect", srv.endpoint, "--id", sim_id, "--save", rrd, *panel_args,
                        live=True) as (url, _gport):
-            srv.control("resume")
             clock = SimClock(srv)
+            if join == "mid":
+                srv.control("resume")
             with sync_playwright() as p:
                 browser = p.chromium.launch(executable_path=chromium(), args=BROWSER_ARGS,
                                             headless=True)
-                page = browser.new_page(viewport={"width": 1600, "height": 1000})
+                page = browser.new_page(viewport={"width": viewport[0], "height": viewport[1]})
                 page.add_init_script(COUNT_FRAMES_JS)
                 page.route("**/*", lambda r: r.continue_()
                            if urllib.parse.urlparse(r.request.url).hostname
                            in ("127.0.0.1", "localhost") else r.abort())
                 t_open = time.time()
                 page.goto(url + "&renderer=webgl&persist=0", wait_until="domcontentloaded")
-                frames = screenshots(page, watch_s, every_s, tmp_path, prefix=scenario)
+                # the readout's box: whole-page shots until tesseract finds "sim t"
+                deadline = t_open + first_render_timeout_s
+                n = 0
+                while box is None and time.time() < deadline:
+                    t0 = time.time()
+                    path = os.path.join(str(tmp_path), f"{scenario}-page-{n:03d}.png")
+                    page.screenshot(path=path, timeout=120_000)
+                    n += 1
+                    found = find_readout_box(path, tmp_path)
+                    if found is not None and readout_sim_t(path, found, tmp_path) is not None:
+                        box, first = found, time.time() - t_open
+                        break
+                    page.wait_for_timeout(max(0.0, 2.0 - (time.time() - t0)) * 1000.0)
+                if box is not None:
+                    if join == "start":
+                        srv.control("resume")
+                    frames = screenshots(page, watch_s, every_s, tmp_path, prefix=scenario,
+                                         clip=box)
                 out["viewer_fps"] = page.evaluate("window.__frames") / (time.time() - t_open)
                 browser.close()
             clock.stop()
@@ -239,23 +279,21 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
         if clock is not None:
             clock.stop()
         srv.stop()
-    out["t_open"], out["frames"] = t_open, frames
-    box = None              # the layout does not move: found in one of the last frames
-    for _wall, png in frames[::-1][:3]:
-        box = find_readout_box(png, tmp_path)
-        if box is not None:
-            break
+    out["t_open"], out["frames"], out["readout_box"] = t_open, frames, box
+    out["first_render_s"] = first
     shown = []
-    for wall, png in frames if box is not None else []:
-        s = readout_sim_t(png, box, tmp_path)
+    for t_req, t_ret, png in frames:
+        s = readout_sim_t(png, None, tmp_path)
         if s is not None:
-            shown.append((wall, s))
-    out["readout_box"] = box
-    out["first_render_s"] = (shown[0][0] - t_open) if shown else None
-    t_end = max(t for _w, t in clock.samples)
-    # while the server flies (after its end the page and the server agree on the last frame)
-    out["lags"] = [(w, s, clock.sim_at(w), clock.sim_at(w) - s, w - clock.wall_at(s))
-                   for w, s in shown if clock.sim_at(w) < t_end - 1e-6]
+            shown.append((t_req, t_ret, s))
+    running = [(w, t) for w, t in clock.samples]
+    t_end = max(t for _w, t in running)
+    t_start = min(t for _w, t in running if t > 0.0) if any(t > 0.0 for _w, t in running) else 0.0
+    # while the server flies (before it starts and after its end the page and the server agree)
+    out["lags"] = [(w1, s, clock.sim_at(w1), clock.sim_at(w1) - s, w1 - clock.wall_at(s),
+                    w0 - clock.wall_at(s))
+                   for w0, w1, s in shown
+                   if t_start <= clock.sim_at(w0) and clock.sim_at(w1) < t_end - 1e-6]
     out["shown"] = shown
     return out
 
