@@ -300,8 +300,13 @@ def test_step_100000_yields_to_pause_and_stop(server_factory):
         return t
 
     t_step = ask("step", {"v": 1, "op": "step", "n": 100_000})
-    time.sleep(1.0)
-    st = srv.get("status", timeout=2.0)[0]               # status served while stepping
+    # status served while stepping; polled, not after a fixed sleep: the compiled served path
+    # steps close to 100,000 frames a wall second, so a 1 s sleep could see the step done
+    deadline = time.monotonic() + 30.0
+    st = srv.get("status", timeout=2.0)[0]
+    while st["frame"] == 0 and time.monotonic() < deadline:
+        time.sleep(0.02)
+        st = srv.get("status", timeout=2.0)[0]
     assert 0 < st["frame"] < 100_000
     t0 = time.monotonic()
     r = srv.control("pause")
