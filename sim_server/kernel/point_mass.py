@@ -40,6 +40,7 @@ from sim_server.commands import limit_axis, ramp_step
 from sim_server.dynamics.frames import ned_rows_eci, wrap_pi
 from sim_server.dynamics.production import glider_atmosphere
 from sim_server.guidance import gamma_hold_bank_rad
+from sim_server.outputs import load_factor_g
 from sim_server.planet.wgs84 import geodetic_lat_alt
 from sim_server.planet.zonal_gravity import gravity_j2
 from sim_server.kernel.mathfns import new_vector
@@ -333,7 +334,7 @@ def fly_one(i, ys, cmds, follows, burns, sched, prm, ends, hist, rows):
                 hist[hb + 4] = wrap_pi(math.atan2(y, x) - prm[PM_OMEGA] * tau)
         peaks[0] = max(peaks[0], heat_k * math.sqrt(rho) * (v * v * v))
         peaks[1] = max(peaks[1], qbar)
-        peaks[2] = max(peaks[2], qbar * math.sqrt(cx * cx + cz * cz) / wl)
+        peaks[2] = max(peaks[2], load_factor_g(qbar, cx, 0.0, cz, wl))   # no side force
         # events of the predicted path (the core's first altitude minimum / maximum)
         if n_event > 0:
             hit = 0.0
