@@ -215,11 +215,14 @@ def trimmed_aero(rho, v_air, a_snd, alpha, cz0, cz1, cz1m, cz2, cz2m, mach_floor
     return qbar, mach, cz, qbar * aero_scale
 
 
-def production_terms(t, y, cmd, prm):
+def production_terms(t, y, cmd, prm, angles=True):
     """dy/dt of the glider (sphere or ellipsoid), and the intermediate quantities the outputs use.
 
     y: the 14-state (STATE_NAMES), indexable; cmd = (alpha_c_rad, beta_c_rad, phi_c_rad), held
     constant within a step; prm: production_params. Returns (rates 14-tuple, aux tuple).
+    `angles` False leaves out the two angles that only the outputs read, the sphere's latitude
+    and the pitch angle theta (0.0 in aux; the rates do not depend on them): an integrator's
+    stages need the rates alone, and the atan2 and asin were a tenth of a compiled step.
     """
     sqrt, atan2, asin, sin, cos = math.sqrt, math.atan2, math.asin, math.sin, math.cos
     pi = math.pi
@@ -253,7 +256,7 @@ def production_terms(t, y, cmd, prm):
         alt_ft = r_ft - prm[P_R0]
         slat = z / r_ft
         clat = rxy / r_ft
-        lat = atan2(z, rxy)
+        lat = atan2(z, rxy) if angles else 0.0
         r_east_ft = r_ft
         r_north_ft = r_ft
     # (the inertial longitude: NED depends on it only)
@@ -322,7 +325,7 @@ def production_terms(t, y, cmd, prm):
         s_theta = 1.0
     elif s_theta < -1.0:
         s_theta = -1.0
-    theta = asin(s_theta)
+    theta = asin(s_theta) if angles else 0.0
     phi = atan2(l23, l33)
     c_theta = sqrt(1.0 - s_theta * s_theta)
 

@@ -92,6 +92,14 @@ def numba_version() -> str | None:
 _compiled: dict = {}
 
 
+# kernel functions numba inlines into their callers (its IR inlining: the callee's body in the
+# caller's, before LLVM): the glider's derivative, called four times a step, then keeps its
+# rates in registers and drops what a stage does not read (its aux tuple's construction, the
+# reference counts of its array arguments), about a fifth of a compiled Case III step
+# (bench/bench_steps.py). Inlining moves no arithmetic: the same bits (docs/kernel.md).
+_INLINE = frozenset({("sim_server.dynamics.production", "production_terms")})
+
+
 def _is_kernel_source(v) -> bool:
     return (v.__module__ or "").startswith("sim_server.")
 
@@ -113,7 +121,8 @@ def compile(fn):
     clone.__module__ = fn.__module__
     # error_model="numpy": no per-division zero checks (a division by zero gives inf/nan where
     # CPython raises; the finite numbers are the same bits)
-    disp = numba.njit(cache=True, error_model="numpy")(clone)
+    inline = "always" if (fn.__module__, fn.__name__) in _INLINE else "never"
+    disp = numba.njit(cache=True, error_model="numpy", inline=inline)(clone)
     _compiled[fn] = disp
     for name in fn.__code__.co_names:
         v = ns.get(name)

@@ -25,6 +25,7 @@ from sim_server.dynamics.production import (AUX_ALT, AUX_CX, AUX_CZ, AUX_QBAR, A
 from sim_server.kernel.frame_parts import (CMD, F_DT, F_FINE_DT, F_HAS_FINE, F_K_FINE,
                                            F_N_FINE, K, Y)
 from sim_server.kernel.glider_frame import N_Y, glider_step
+from sim_server.kernel.mathfns import new_vector
 from sim_server.outputs import K_WS, load_factor_g
 from sim_server.stepgrid import grid_time
 
@@ -63,7 +64,8 @@ def peak_values(st, prm, kc, t):
     at time t, its commands in force: glider_observe's values, bit for bit, from one
     evaluation of the dynamics and the outputs' two formulas for them, without the rest of
     the outputs (a run takes a sample every few steps)."""
-    rates, aux = production_terms(t, st[Y:Y + N_Y], (st[CMD], st[CMD + 1], st[CMD + 2]), prm)
+    rates, aux = production_terms(t, st[Y:Y + N_Y], (st[CMD], st[CMD + 1], st[CMD + 2]), prm,
+                                  False)
     qbar = aux[AUX_QBAR]
     v_rel = relative_speed_ft_s(aux[AUX_V_N], aux[AUX_V_E], aux[AUX_V_D])
     # the outputs' side force coefficient is 0 (production_raw)
@@ -86,8 +88,9 @@ def next_sample_after(smp, t):
 def campaign_frames(st, prm, fp, k_end, kc, spf, smp, peaks, trace_v, trace_h):
     """glider_frame's contract (step to k_end or to a flagged step, return the flags) with the
     samples due at the frame boundaries strictly before k_end taken on the way."""
+    y, ys = new_vector(N_Y), new_vector(N_Y)
     while int(st[K]) < k_end:
-        flags = glider_step(st, prm, fp)
+        flags = glider_step(st, prm, fp, y, ys)
         if flags != 0:
             return flags
         k = int(st[K])

@@ -39,7 +39,7 @@ def mach_floor_flag(st, prm, fp, t1, y):
         return 0
     for i in range(N_Y):
         y[i] = st[Y + i]
-    _r, aux = production_terms(t1, y, (st[CMD], st[CMD + 1], st[CMD + 2]), prm)
+    _r, aux = production_terms(t1, y, (st[CMD], st[CMD + 1], st[CMD + 2]), prm, False)
     if aux[AUX_MACH] < fp[F_MACH_FLOOR]:
         st[MACH_SEEN] = 1.0
         st[EV_MACH] = aux[AUX_MACH]
@@ -47,22 +47,23 @@ def mach_floor_flag(st, prm, fp, t1, y):
     return 0
 
 
-def glider_step(st, prm, fp):
-    """One RK4 step of the production glider and the detector after it; returns flags."""
+def glider_step(st, prm, fp, y, ys):
+    """One RK4 step of the production glider and the detector after it; returns flags.
+    y, ys: scratch vectors of N_Y floats (the step's start and its stages' states), allocated
+    once per kernel call by the caller (glider_frame): two allocations a step were a few per
+    cent of a compiled step."""
     t, h = step_time(st, fp)
-    y = new_vector(N_Y)
     begin_step(st, N_Y, t, y)
     # classical RK4 (App. D.2.2), the command held over the step (docs/model/reentry.md 10)
     cmd = (st[CMD], st[CMD + 1], st[CMD + 2])
-    ys = new_vector(N_Y)
     hh = 0.5 * h
-    k1, _aux = production_terms(t, y, cmd, prm)
+    k1, _aux = production_terms(t, y, cmd, prm, False)
     rk4_stage(ys, y, hh, k1, N_Y)
-    k2, _aux = production_terms(t + hh, ys, cmd, prm)
+    k2, _aux = production_terms(t + hh, ys, cmd, prm, False)
     rk4_stage(ys, y, hh, k2, N_Y)
-    k3, _aux = production_terms(t + hh, ys, cmd, prm)
+    k3, _aux = production_terms(t + hh, ys, cmd, prm, False)
     rk4_stage(ys, y, h, k3, N_Y)
-    k4, _aux = production_terms(t + h, ys, cmd, prm)
+    k4, _aux = production_terms(t + h, ys, cmd, prm, False)
     rk4_finish(st, y, h, k1, k2, k3, k4, N_Y)
     renormalise_quaternion(st)
     t1 = end_step(st, fp, h)
@@ -75,8 +76,9 @@ def glider_step(st, prm, fp):
 
 def glider_frame(st, prm, fp, k_end):
     """Step until step index k_end or until a step raises a flag (returned; 0: k_end reached)."""
+    y, ys = new_vector(N_Y), new_vector(N_Y)
     while int(st[K]) < k_end:
-        flags = glider_step(st, prm, fp)
+        flags = glider_step(st, prm, fp, y, ys)
         if flags != 0:
             return flags
     return 0
