@@ -323,9 +323,12 @@ def test_interrupted_campaign_resumes_without_redoing_runs(tmp_path):
     disp = _write(tmp_path, SMALL)
     out = tmp_path / "i"
     runs = 40
+    # dt 0.1 s: the runs left after the first chunk take seconds, so the campaign cannot end
+    # between the test seeing 4 lines and its SIGINT arriving (at dt 1 s the whole campaign
+    # is a fraction of a second with the compiled kernel: seen finishing first under load)
     proc = subprocess.Popen([sys.executable, "-m", "sim_server", "montecarlo", "case1",
                              "--runs", str(runs), "--dispersions", disp, "--seed", "7",
-                             "--dt", "1", "--workers", "1", "--no-pictures", "--out", str(out)],
+                             "--dt", "0.1", "--workers", "1", "--no-pictures", "--out", str(out)],
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     jl = out / "runs.jsonl"
     deadline = time.monotonic() + 300
