@@ -116,18 +116,14 @@ class Simulation(CommandQueue):
             self._f = rigid_body.make_derivative(m, scenario.vehicle, scenario.controller)
             self._y0 = rigid_body.initial_state(scenario.initial, m)
         elif m.formulation == "production":
-            self.planet = production.glider_planet(m) if planet is None else planet
-            self._f = production.make_derivative(m, scenario.vehicle, scenario.controller,
-                                                 self.planet)
-            self._y0 = initial.production_state(scenario.initial, m, self.planet)
+            self._bind_glider(scenario, planet)
         elif m.formulation == "report_12state":
             self.planet = production.glider_planet(m)       # the sphere
             self._f = report12.make_derivative(m, scenario.vehicle, scenario.controller)
             self._y0 = initial.report12_state(scenario.initial, m)
         else:
             raise ValueError(f"unknown formulation {m.formulation!r}")
-        self.grid = StepGrid.from_integration(scenario.integration)
-        self.steps_per_frame = steps_per_frame(scenario)
+        self._bind_grid(scenario)
         if isinstance(scenario.vehicle, GenericVehicle):
             self._setup_rigid_kernel(kernel_name or kernel.active())
         elif m.formulation == "production":
@@ -139,17 +135,75 @@ class Simulation(CommandQueue):
         self.reset(new_epoch=False)
 
     # ----- set-up --------------------------------------------------------------------------
+    def _bind_glider(self, scenario: Scenario, planet: Planet | None) -> None:
+        """The production glider's numbers of `scenario`: planet, derivative, initial state."""
+        m = scenario.model
+        self.planet = production.glider_planet(m) if planet is None else planet
+        self._f = production.make_derivative(m, scenario.vehicle, scenario.controller,
+                                             self.planet)
+        self._y0 = initial.production_state(scenario.initial, m, self.planet)
+
+    def _bind_grid(self, scenario: Scenario) -> None:
+        self.grid = StepGrid.from_integration(scenario.integration)
+        self.steps_per_frame = steps_per_frame(scenario)
+
+    def _glider_vectors(self) -> tuple:
+        """(prm, kc): the glider's parameter vector and observe constants (the published
+        quantities as one vector, sim_server/kernel/glider_observe.py)."""
+        sc = self.scenario
+        prm = production.production_params(sc.model, sc.vehicle, sc.controller, self.planet)
+        kc = observe_constants(sc, sc.initial.latitude_rad, sc.initial.longitude_rad,
+                               self.planet.a_ft)
+        return prm, kc
+
+    def rebind(self, scenario: Scenario) -> bool:
+        """Make this core `Simulation(scenario, kernel_name=self.kernel)` at its start, the same
+        bits, keeping what does not depend on the scenario's numbers: the compiled kernels'
+        specialisations and the vectors they are called with, refilled in place. For a
+        production glider core without a frame buffer, and a production glider `scenario`
+        whose vectors have this core's sizes; returns False, changing nothing, otherwise
+        (build a new core then). A Monte Carlo worker flies each run of a campaign on one core
+        this way (sim_server/montecarlo/flight.py)."""
+        m = scenario.model
+        if (self._prm is None or self._observing or m.formulation != "production"
+                or isinstance(scenario.vehicle, GenericVehicle)):
+            return False
+        old = (self.scenario, self.planet, self._f, self._y0, self.grid, self.steps_per_frame)
+        self.scenario = scenario
+        self._bind_glider(scenario, None)
+        self._bind_grid(scenario)
+        prm, kc = self._glider_vectors()
+        fp = self._frame_params(self._gf, scenario.vehicle.mach_floor, self.planet.a_ft)
+        if self.kernel == "numba":
+            from sim_server.kernel import served_frame as sf
+
+            c = sf.constants(fp, self.steps_per_frame, N_OBSERVED, kc, prm)
+            if len(c) != len(self._c) or c[sf.C_PRM_AT] != self._c[sf.C_PRM_AT]:
+                (self.scenario, self.planet, self._f, self._y0, self.grid,
+                 self.steps_per_frame) = old
+                return False
+            self._c[:] = c          # the kernel's fp, kc and prm are views of it
+            self._w[:] = 0.0
+        else:
+            self._st[:] = [0.0] * len(self._st)
+            self._kprm, self._kc, self._kfp = prm, kc, tuple(fp)
+        self._prm = prm
+        self._kfn = self._kfn_frame       # step_with's kernel was the last run's
+        self._y_synced = None
+        self._cmd_pushed = None
+        self.epoch = 0
+        self._schedule = self._build_schedule()
+        self.reset(new_epoch=False)
+        return True
+
     def _setup_glider_kernel(self, name: str) -> None:
         from sim_server.kernel import frame_parts, glider_frame
 
         sc = self.scenario
-        prm = production.production_params(sc.model, sc.vehicle, sc.controller, self.planet)
+        prm, kc = self._glider_vectors()
         self._prm = prm
         from sim_server.kernel import glider_observe, served_frame
 
-        # the published quantities as one vector (sim_server/kernel/glider_observe.py)
-        kc = observe_constants(sc, sc.initial.latitude_rad, sc.initial.longitude_rad,
-                               self.planet.a_ft)
         self._setup_kernel(name, frame_parts.layout(glider_frame.N_Y), glider_frame.glider_frame,
                            served_frame.glider_served_frame, prm, sc.vehicle.mach_floor,
                            self.planet.a_ft, kc, N_OBSERVED)
@@ -178,19 +232,13 @@ class Simulation(CommandQueue):
                            report12.report12_params(sc.model, sc.vehicle, sc.controller),
                            sc.vehicle.mach_floor, self.planet.a_ft)
 
-    def _setup_kernel(self, name: str, gf, frame_fn, served_fn, prm, mach_floor, radius_ft,
-                      kc=(), n_obs: int = 0) -> None:
-        """Step in the frame kernel `frame_fn` (gf: its state layout and flags), compiled with
-        numba when `name` is "numba", one frame at a time through `served_fn`
-        (sim_server/kernel/served_frame.py); mach_floor: the Mach floor event's, None for
-        none; radius_ft: the glider kernel's sphere radius; kc: the observe constants of
-        a core that observes n_obs values in its kernel."""
-        sc = self.scenario
+    def _frame_params(self, gf, mach_floor, radius_ft) -> list:
+        """The frame parameter vector (gf's F_* layout) of the grid and the stop."""
         fp = [0.0] * gf.N_FP
         (fp[gf.F_DT], fp[gf.F_HAS_FINE], fp[gf.F_FINE_DT], fp[gf.F_K_FINE],
          fp[gf.F_N_FINE]) = self.grid.as_vector()
         fp[gf.F_RADIUS] = radius_ft
-        stop = sc.stop
+        stop = self.scenario.stop
         if stop.altitude_below_ft is not None:
             fp[gf.F_HAS_ALT_BELOW], fp[gf.F_ALT_BELOW] = 1.0, stop.altitude_below_ft
         if stop.time_s is not None:
@@ -199,6 +247,16 @@ class Simulation(CommandQueue):
         if mach_floor is not None:
             fp[gf.F_MACH_FLOOR] = mach_floor
             fp[gf.F_MACH_BOUND] = _mach_floor_speed_bound_ft_s(mach_floor)
+        return fp
+
+    def _setup_kernel(self, name: str, gf, frame_fn, served_fn, prm, mach_floor, radius_ft,
+                      kc=(), n_obs: int = 0) -> None:
+        """Step in the frame kernel `frame_fn` (gf: its state layout and flags), compiled with
+        numba when `name` is "numba", one frame at a time through `served_fn`
+        (sim_server/kernel/served_frame.py); mach_floor: the Mach floor event's, None for
+        none; radius_ft: the glider kernel's sphere radius; kc: the observe constants of
+        a core that observes n_obs values in its kernel."""
+        fp = self._frame_params(gf, mach_floor, radius_ft)
         if name == "numba":
             import numpy as np
 
@@ -230,6 +288,7 @@ class Simulation(CommandQueue):
             self._to_list = list
             self._y_view = _ListView(self._st, gf.Y, gf.N_Y)
         self._gf = gf
+        self._kfn_frame = self._kfn
         self.kernel = name
         self._y_synced = None          # the list last copied out of the kernel's state
         self._cmd_pushed = None

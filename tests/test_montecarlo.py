@@ -524,6 +524,40 @@ def test_samples_in_the_kernel_are_the_samples_from_python(tmp_path, kernel):
         assert new["max_load_g"] > 0.0 and new["first_min_alt_ft"] is not None
 
 
+@pytest.mark.parametrize("kernel", ["python", "numba"])
+def test_a_workers_core_rebound_per_run_flies_each_run_as_a_new_core(tmp_path, kernel):
+    """A worker flies every run on one core, rebound to the run's Scenario
+    (Simulation.rebind): each run's outcome equals, bit for bit, the one of a core built for
+    that run alone, whatever flew before on it (another dt and frame rate, another vehicle
+    and entry, a run that failed, a ramp and an event-triggered command in the last run)."""
+    if kernel == "numba":
+        pytest.importorskip("numba")
+    from sim_server.montecarlo import flight
+
+    path = tmp_path / "sampled.toml"
+    path.write_text(SAMPLED)
+    base = ['integration.dt="1 s"', 'integration.frame_rate="1 Hz"']
+    runs = [base,
+            ['integration.dt="0.5 s"', 'integration.frame_rate="1 Hz"',
+             'vehicle.wing_loading="26.1 psf"', 'initial.speed="23500 ft/s"'],
+            base + ["controller.zeta=-1"],                      # refused: its error
+            base + ['initial.flight_path_angle="-1.3 deg"', 'commands[0].at="75 s"'],
+            base]
+    alone = []
+    for items in runs:
+        flight._cores.clear()
+        alone.append(json.dumps(flight.fly_run(str(path), items, 0, 3.3, 7.7, kernel)))
+    flight._cores.clear()
+    shared = [json.dumps(flight.fly_run(str(path), runs[0], 0, 3.3, 7.7, kernel))]
+    core = next(iter(flight._cores.values()))
+    shared += [json.dumps(flight.fly_run(str(path), items, 0, 3.3, 7.7, kernel))
+               for items in runs[1:]]
+    assert list(flight._cores.values()) == [core]   # one core flew them all
+    assert shared == alone
+    assert "controller.zeta" in json.loads(shared[2])["error"]
+    assert len({shared[i] for i in (0, 1, 3)}) == 3 and shared[4] == shared[0]
+
+
 def test_scenario_source_loads_as_load_scenario(tmp_path):
     """A worker parses its scenario once (loader.ScenarioSource): each run's Scenario equals
     load_scenario's with the same --set items, no run's items leak into the next, and an

@@ -2,7 +2,9 @@
 with the run's `--set` items, fly it in fast time through the public core (Simulation, so
 whichever stepping kernel the core has is the one flown), and reduce it to its outcome. The
 production glider's samples are taken inside its frame loop
-(sim_server/kernel/glider_campaign.py): a run is a few kernel calls.
+(sim_server/kernel/glider_campaign.py): a run is a few kernel calls. A worker process parses
+the scenario once and flies all its runs on one core, rebound to each run's Scenario
+(Simulation.rebind: the bits of a core built for that run).
 
 This is the function a worker runs (a process-pool worker or a dask worker): arguments and
 result are plain data, and nothing here depends on which worker or in which order.
@@ -24,7 +26,7 @@ def fly_run(scenario: str, items: list[str], index: int, sample_every_s: float =
     try:
         from sim_server import vehicles
 
-        if vehicles.for_scenario(scenario) is vehicles.BOOST:
+        if _vehicle(scenario) is vehicles.BOOST:
             from sim_server.montecarlo.boost_flight import fly_boost
             return {"index": index, **fly_boost(scenario, items, kernel)}
         return {"index": index, **_fly(scenario, items, sample_every_s, trace_every_s, kernel)}
@@ -50,6 +52,25 @@ def fly_runs(scenario: str, runs, sample_every_s: float = 1.0, trace_every_s: fl
 
 
 _sources: dict = {}          # this worker's parsed scenarios (loader.ScenarioSource), by name
+_cores: dict = {}            # this worker's glider core, by (scenario, kernel): rebound per run
+_vehicles: dict = {}         # the vehicle of a scenario, by name: (its file, stamp, vehicle)
+
+
+def _vehicle(scenario: str):
+    """vehicles.for_scenario, read once per worker process (again when the file changes)."""
+    from sim_server import vehicles
+    from sim_server.scenario.loader import ScenarioError, file_stamp, resolve_scenario_path
+
+    hit = _vehicles.get(scenario)
+    if hit is not None and file_stamp(hit[0]) == hit[1]:
+        return hit[2]
+    v = vehicles.for_scenario(scenario)
+    try:
+        path = resolve_scenario_path(scenario)
+    except ScenarioError:
+        return v
+    _vehicles[scenario] = (path, file_stamp(path), v)
+    return v
 
 
 def _scenario(scenario: str, items: list[str]):
@@ -64,6 +85,23 @@ def _scenario(scenario: str, items: list[str]):
     return src.load(items)
 
 
+def _core(scenario: str, items: list[str], kernel: str | None):
+    """The run's core at its start: this worker's core rebound to the run's Scenario
+    (Simulation.rebind: the same bits as a core built for it, without compiling, looking up
+    or allocating again), or a new one the first time. A run whose Scenario is refused raises
+    here (its recorded error) before the core is touched; a rebind that raises drops the
+    core, and the next run builds one."""
+    from sim_server.simulation import Simulation
+
+    sc = _scenario(scenario, items)
+    key = (scenario, kernel)
+    sim = _cores.pop(key, None)
+    if sim is None or not sim.rebind(sc):
+        sim = Simulation(sc, kernel_name=kernel)
+    _cores[key] = sim             # kept only once rebound or built whole
+    return sim
+
+
 def _fly(scenario, items, sample_every_s, trace_every_s, kernel, sample_in_kernel=True) -> dict:
     """`sample_in_kernel`: the production glider's samples are taken inside its compiled frame
     loop (sim_server/kernel/glider_campaign.py); False samples every boundary from Python
@@ -74,9 +112,8 @@ def _fly(scenario, items, sample_every_s, trace_every_s, kernel, sample_in_kerne
     from sim_server import fast_time
     from sim_server import kernel as kernels
     from sim_server.kernel import glider_campaign as gc
-    from sim_server.simulation import Simulation
 
-    sim = Simulation(_scenario(scenario, items), kernel_name=kernel)
+    sim = _core(scenario, items, kernel)
     smp = np.array([sample_every_s, sample_every_s, 0.0, trace_every_s, 0.0])
     peaks = np.full(gc.N_PEAKS, -np.inf)
     # a trace point needs t >= the next trace time, which then moves on by trace_every_s:

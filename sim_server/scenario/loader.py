@@ -554,7 +554,8 @@ def _set_path(doc: dict, parts: tuple, value: Any, top: str, key: str) -> None:
         node[last] = value
 
 
-def _stamp(path: Path):
+def file_stamp(path: Path):
+    """(mtime ns, size) of a file, None when it cannot be stat()ed: has it changed?"""
     try:
         st = path.stat()
     except OSError:
@@ -585,10 +586,10 @@ class ScenarioSource:
         self._origin = _Origin(display)
         files: list[Path] = []
         self._doc, self.text = _load_chain(self.path, display, [], self._origin, files)
-        self._stamps = [(f, _stamp(f)) for f in files]
+        self._stamps = [(f, file_stamp(f)) for f in files]
 
     def unchanged(self) -> bool:
-        return all(_stamp(f) == s for f, s in self._stamps)
+        return all(file_stamp(f) == s for f, s in self._stamps)
 
     def resolved(self, overrides: Iterable[str] | str | None) -> tuple[dict, _Origin]:
         """A fresh copy of the merged document with `overrides` applied, and its origins."""
