@@ -275,6 +275,7 @@ class Simulation(CommandQueue):
             self._kc = self._c[kc_at:prm_at]
             self._kprm = self._c[prm_at:]
             self._obs = self._w[sf.W_OBS:]
+            self._w_tail = sf.W_TAIL
             self._kargs = (self._w, self._c, self._b)
             self._kone = kernel.entry_point(kernel.compile(served_fn), self._kargs)
             self._to_list = np.ndarray.tolist
@@ -706,9 +707,11 @@ class Simulation(CommandQueue):
         return self._obs_fn(self._st, self._kprm, self._kc, self.t_s,
                             self.cmd.as_tuple()).tolist()
 
-    def attach_frame_buffer(self, template: bytes, offsets) -> bool:
+    def attach_frame_buffer(self, template: bytes, offsets, limits=None) -> bool:
         """Have every served frame also observe its boundary and write the observed floats
-        into a copy of `template` at `offsets` (sim_server.server.frame_codec's float_layout):
+        into a copy of `template` at `offsets` (sim_server.server.frame_codec's float_layout),
+        and, once `set_frame_tail` has given the tail's stored bytes, the tail and the h-V
+        `limits` ((indices into the observed values, limits), compared as value > limit):
         the production glider under the compiled kernel; False (nothing attached) for the
         other cores and kernels."""
         if self._kobs is None:
@@ -721,23 +724,70 @@ class Simulation(CommandQueue):
             raise ValueError(f"{len(offsets)} float offsets for {len(self._obs)} observed values")
         self._b = np.frombuffer(bytearray(template), dtype=np.uint8)
         self._b_view = memoryview(self._b)    # the section, read without a copy of its own
+        self._b_tail_at = len(template)
         served_frame.set_byte_offsets(self._c, offsets)
+        if limits is not None:
+            served_frame.set_limits(self._c, *limits)
         self._kargs = (self._w, self._c, self._b)
         self._w[served_frame.W_OBSERVE] = 1.0
         self._observing = True
         self._obs_ready = False
         return True
 
-    def observed_section(self) -> tuple:
-        """(section, values): this boundary's frame buffer (attach_frame_buffer) as a
-        memoryview and its observed values (a numpy view), both valid until the next frame.
-        Observed by the served frame that stepped here, or now when Python changed something
-        since."""
-        if not self._obs_ready:
+    def set_frame_tail(self, mid: bytes, rest: bytes) -> None:
+        """The tail's bytes that change only at a command or a control (frame_codec: between
+        the frame number and the wall time, and after it), stored at the frame buffer's end:
+        every served frame writes its tail from them (sim_server/kernel/served_frame.py)."""
+        import numpy as np
+
+        from sim_server.kernel import served_frame
+
+        at = self._b_tail_at
+        out_n = 9 + len(mid) + 8 + len(rest)        # the longest tail: a uint64 frame number
+        b = np.zeros(at + out_n + len(mid) + len(rest), dtype=np.uint8)
+        b[:at] = self._b[:at]                       # the head and this boundary's floats
+        mid_at = at + out_n
+        b[mid_at:mid_at + len(mid)] = np.frombuffer(mid, dtype=np.uint8)
+        b[mid_at + len(mid):] = np.frombuffer(rest, dtype=np.uint8)
+        served_frame.set_tail(self._c, at, mid_at, len(mid), mid_at + len(mid), len(rest))
+        self._b, self._b_view = b, memoryview(b)
+        self._kargs = (self._w, self._c, self._b)
+        self._tail_stale = True
+
+    def wall_time_slot(self):
+        """The one-float view the served frame's tail takes its wall time from: the driver
+        writes the time there before the frame it serves."""
+        from sim_server.kernel import served_frame
+
+        return self._w[served_frame.W_WALL:served_frame.W_WALL + 1]
+
+    _tail_stale = True
+
+    def served_state(self, wall_time_s: float | None = None) -> tuple:
+        """(bytes, limit bits) of this boundary's state frame, from the frame buffer
+        (attach_frame_buffer, set_frame_tail): as the served frame that stepped here wrote it
+        (its wall time the one in wall_time_slot), or observed and written now when Python
+        changed something since, when the tail's stored bytes changed, or with `wall_time_s`
+        (a frame published outside the paced path). Bit i of the limit bits: limit i above."""
+        if wall_time_s is not None:
+            self.wall_time_slot()[0] = wall_time_s
+            self._tail_stale = True
+        if self._tail_stale or not self._obs_ready:
             self._kernel_sync_in()            # the state and the commands into the kernel
             self._kobs(*self._kargs)
             self._obs_ready = True
-        return self._b_view, self._obs
+            self._tail_stale = False
+        x = int(self._w[self._w_tail])
+        return self._b_view[:x >> 3].tobytes(), x & 7
+
+    def observed_values(self):
+        """This boundary's observed values (a numpy view, valid until the next frame), observed
+        now if the last served frame did not."""
+        if not self._obs_ready:
+            self._kernel_sync_in()
+            self._kobs(*self._kargs)
+            self._obs_ready = True
+        return self._obs
 
     def peak_sample(self) -> tuple:
         """(t_s, alt_ft, v_rel_ft_s, heat_btu_ft2_s, qbar_psf, load_factor_g) of the current

@@ -8,8 +8,10 @@ from dataclasses import replace
 import msgpack
 
 from sim_server.outputs import OBSERVED_FIELDS, outputs_dict
+from sim_server.schema import HEATING_LIMIT_BTU_FT2_S, LOAD_FACTOR_LIMIT_G, QBAR_LIMIT_PSF
 from sim_server.scenario.loader import load_scenario
 from sim_server.scenario.model import StopConditions
+from sim_server.server.frame_codec import TAIL_KEYS
 from sim_server.server.loop import Server
 from sim_server.simulation import Simulation
 
@@ -25,6 +27,14 @@ def _reference(sim):
     out = sim.outputs_at(sim.t_s, sim.y, sim.cmd.as_tuple())
     out.update(frame=sim.frame, epoch=sim.epoch, guidance_mode=sim.cmd.guidance_mode)
     return out
+
+
+def _limit_bits(rec):
+    """The served frame's limit bits for a decoded frame: bit i while value i > limit i, the
+    server's Python compare (sim_server/server/loop.py, _check_limits)."""
+    return sum(1 << i for i, (k, lim) in enumerate(zip(
+        ("heat_btu_ft2_s", "qbar_psf", "load_factor_g"),
+        (HEATING_LIMIT_BTU_FT2_S, QBAR_LIMIT_PSF, LOAD_FACTOR_LIMIT_G))) if rec[k] > lim)
 
 
 def _case3(seconds):
@@ -73,7 +83,10 @@ def test_the_codec_packs_exactly_the_reference_dicts_bytes(tmp_path):
         fixed["wall_time_s"] = rec["wall_time_s"]
         assert packed == msgpack.packb(fixed, use_bin_type=True)
         assert list(rec)[:4] == ["type", "v", "sim_id", "scenario"]
-        assert limits == (rec["heat_btu_ft2_s"], rec["qbar_psf"], rec["load_factor_g"])
+        assert limits == _limit_bits(rec)       # the compiled served frame's compare
+        # the codec's own packing of the observe vector (no served frame): the same bytes
+        slow = tuple(rec[k] for k in TAIL_KEYS[1:3] + TAIL_KEYS[4:])
+        assert srv._codec.pack(list(sim.observe()), sim.frame, rec["wall_time_s"], slow) == packed
     assert outputs_dict(sim.observe())["t_s"] == sim.t_s
 
 
@@ -136,6 +149,33 @@ def test_served_frames_observed_in_the_kernel_pack_the_reference_bytes(tmp_path)
         want = msgpack.unpackb(srv._pack_state(_reference(ref)))
         want["wall_time_s"] = rec["wall_time_s"]
         assert packed == msgpack.packb(want, use_bin_type=True), f"frame {f}"
-        assert limits == (rec["heat_btu_ft2_s"], rec["qbar_psf"], rec["load_factor_g"])
+        assert limits == _limit_bits(rec)
         assert sim.step_frame() and ref.step_frame()
     assert fused > 2_000, "most frames were observed by the served frame itself"
+
+
+def test_the_served_frames_limit_bits_follow_each_value_across_its_limit():
+    """The served frame compares the h-V limits itself (bit i: value i > limit i). Case III's
+    first 40 s stay below the real limits, so the test sets each limit to what its value is
+    20 s in: every bit is clear, then set, and matches Python's compare on every frame."""
+    from sim_server.kernel import served_frame
+
+    sc = _case3(40.0)
+    srv = Server(sc, None, sim=Simulation(sc, "numba"), record=False, log=lambda *a: None)
+    sim = srv.sim
+    for _ in range(2_000):
+        sim.step_frame()
+    mid = msgpack.unpackb(srv._observe_and_pack()[1])
+    keys = ("heat_btu_ft2_s", "qbar_psf", "load_factor_g")
+    limits = [mid[k] for k in keys]
+    served_frame.set_limits(sim._c, srv._limit_index, limits)
+    sim.reset(new_epoch=False)
+    seen = set()
+    for f in range(3_900):
+        bits, packed = srv._observe_and_pack()
+        rec = msgpack.unpackb(packed)
+        assert bits == sum(1 << i for i, (k, lim) in enumerate(zip(keys, limits))
+                           if rec[k] > lim), f"frame {f}"
+        seen.add(bits)
+        assert sim.step_frame()
+    assert 0 in seen and any(b & 1 for b in seen) and any(b & 2 for b in seen), seen

@@ -5,9 +5,10 @@ scenario), the observed quantities in their declared order (sim_server.outputs.O
 every value a float64: msgpack's 0xcb and 8 big-endian bytes, lists as fixed arrays of them),
 then the few fields that are not numbers of the state (frame, epoch, guidance mode, wall time,
 speed, every, run state, last command: TAIL_KEYS). The map header, the head and every key are
-packed once; per frame the floats go into one precompiled struct with the keys (or are written
-by the compiled served frame), the frame number and the wall time are packed, and the tail's
-other fields, which change only at a command or a control, are packed once per change. No dict
+packed once; per frame the floats go into one precompiled struct with the keys, the frame number
+and the wall time are packed, and the tail's other fields, which change only at a command or a
+control, are packed once per change. Under the compiled kernel the served frame writes all of
+it, floats and tail, into one buffer (float_layout, tail_store). No dict
 and no tail map is built per frame: after the frame's sleep every Python object touched is a
 cache miss (docs/kernel.md, "Serving a frame at 100 Hz"). The bytes are exactly what msgpack
 gives for the same dict in the same order (tests/test_observe_kernel.py), so every reader
@@ -57,16 +58,17 @@ class StateFrameCodec:
 
     def float_layout(self) -> tuple:
         """(template, offsets): the map header, the head and the observed fields as bytes with
-        every float's 8 bytes zero, and where each float's bytes start; a compiled served
-        frame (sim_server/kernel/served_frame.py) writes the floats into a copy of the
-        template, `pack_section` adds the tail."""
+        every float's 8 bytes zero, then the tail's first key (`frame`), and where each
+        float's bytes start; a compiled served frame (sim_server/kernel/served_frame.py)
+        writes the floats into a copy of the template and the tail after it, from the bytes
+        `tail_store` gives."""
         parts, offsets, at = [self._head], [], len(self._head)
         for p in self._prefixes:
             at += len(p)
             offsets.append(at)
             parts += [p, bytes(8)]
             at += 8
-        return b"".join(parts), offsets
+        return b"".join(parts) + self._k_frame, offsets
 
     def pack(self, values, frame: int, wall_time_s: float, slow: tuple) -> bytes:
         """The frame: values (n_values floats, in the fields' order) and the tail (frame,
@@ -75,16 +77,20 @@ class StateFrameCodec:
         args[1::2] = values
         return self._head + self._struct.pack(*args) + self._tail(frame, wall_time_s, slow)
 
-    def pack_section(self, section, frame: int, wall_time_s: float, slow: tuple) -> bytes:
-        """The frame from `section` (bytes or a buffer), the template of `float_layout` with
-        the floats written in: the same bytes as `pack` of the same values, copied once."""
-        if slow != self._slow:
-            self._pack_slow(slow)
-        return b"".join((section, self._k_frame, self._pk.pack(frame), self._mid,
-                         _WALL.pack(wall_time_s), self._rest))
+    def tail_store(self, slow: tuple):
+        """(mid, rest): the tail's bytes between the frame number and the wall time's 8
+        bytes (ending with its float64 marker), and after them, for `slow`; None when `slow`
+        is what the last call packed (the tail's stored bytes stand)."""
+        if slow == self._slow:
+            return None
+        self._pack_slow(slow)
+        return self._mid, self._rest
 
     def _tail(self, frame: int, wall_time_s: float, slow: tuple) -> bytes:
-        return self.pack_section(b"", frame, wall_time_s, slow)
+        if slow != self._slow:
+            self._pack_slow(slow)
+        return b"".join((self._k_frame, self._pk.pack(frame), self._mid,
+                         _WALL.pack(wall_time_s), self._rest))
 
     def _pack_slow(self, slow: tuple) -> None:
         """The tail's bytes around the frame number and the wall time: epoch and guidance mode

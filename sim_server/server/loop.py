@@ -130,6 +130,7 @@ class Server:
         self._frames_stepped = 0
         self._events_sent = 0
         self._above = (False, False, False)     # each of _LIMIT_KINDS: above its limit now
+        self._above_bits = 0                    # the same as the served frame's bits
         self.every = 1
         self._every_mark = (0.0, 0)
         self.writer = None
@@ -162,9 +163,13 @@ class Server:
                                            "sim_id": self.sim_id, "scenario": scenario.name},
                                           fields)
             self._limit_index = tuple(OBSERVED_OFFSET[k] for k in _LIMIT_FIELDS)
-            # every frame observed and its floats packed inside the compiled served frame
-            # (sim_server/kernel/served_frame.py): the codec adds the tail
-            self._fused = self.sim.attach_frame_buffer(*self._codec.float_layout())
+            # every frame observed, its bytes written and the limits compared inside the
+            # compiled served frame (sim_server/kernel/served_frame.py): per frame Python takes
+            # the bytes and the limits' bits; the tail's slow fields are stored once per change
+            self._fused = self.sim.attach_frame_buffer(*self._codec.float_layout(),
+                                                       limits=(self._limit_index, _LIMIT_VALUES))
+            if self._fused:
+                self._wall_slot = self.sim.wall_time_slot()
         self._status_static = {
             "v": schema.SCHEMA_VERSION, "sim_id": self.sim_id, "scenario": scenario.name,
             "title": scenario.title, "vehicle": self.vehicle,
@@ -393,16 +398,21 @@ class Server:
                         continue
                     lateness, slipped = due
                     c0 = time.thread_time()
+                    stamped = False
                     if self.pacer.speed is None:        # as fast as possible: in batches
                         n = sim.step_frames(self._batch_frames())
                         self._remeasure_every()
                     else:
+                        if self._fused:
+                            # the frame's wall time, for the tail its served frame writes
+                            self._wall_slot[0] = time.time()
+                            stamped = True
                         sim.step_frame()
                         n = 1
                     self._frames_stepped += n
                     if self._cmds:
                         self._drain_commands()
-                    self._after_frame()
+                    self._after_frame(stamped)
                     # CPU per frame: a batch's share per frame it stepped
                     self._cpu.append((time.thread_time() - c0) / max(1, n))
                     if self.pacer.speed is not None:
@@ -455,16 +465,16 @@ class Server:
     def _state_extra(self) -> dict:
         return {"run_state": self.run_state, "speed": self._speed_value(), "every": self.every}
 
-    def _after_frame(self) -> None:
+    def _after_frame(self, stamped: bool = False) -> None:
         """Observe once, encode once: a frame that is published or recorded (or both) gets
         its outputs computed once and packed once; the session record is the same bytes as
-        the Zenoh state frame."""
+        the Zenoh state frame. `stamped`: the frame's wall time was set before its step."""
         sim = self.sim
         publish = sim.frame % self.every == 0 or sim.ended
         record = self.writer is not None and self.writer.wants_state(sim)
         packed = None
         if publish or record:
-            limits, packed = self._observe_and_pack()
+            limits, packed = self._observe_and_pack(stamped)
             if publish:
                 self._put_state(limits, packed)
                 self._status_now = (sim.t_s, sim.frame, self._status_slow)   # a frame moved on
@@ -476,10 +486,12 @@ class Server:
             self._check_writer()
         self._publish_core_events()
 
-    def _observe_and_pack(self) -> tuple:
-        """This frame boundary's (limit values, packed state frame). A core with an observe
-        vector (the production glider) is observed in one call and packed by the codec,
-        with no dict; the others through their outputs dict. The same bytes either way."""
+    def _observe_and_pack(self, stamped: bool = False) -> tuple:
+        """This frame boundary's (limits, packed state frame): the limits as the values of
+        _LIMIT_FIELDS, or under the compiled served frame as its bits (bit i: limit i above).
+        A core with an observe vector (the production glider) is observed in one call and
+        packed by the codec or by its served frame, with no dict; the others through their
+        outputs dict. The same bytes every way. `stamped`: see _after_frame."""
         sim = self.sim
         if self._codec is None:
             out = sim.outputs()
@@ -488,9 +500,11 @@ class Server:
         slow = (sim.epoch, sim.cmd.guidance_mode, self._speed_label, self.every,
                 "ended" if sim.ended else self.run_state, sim.last_command)
         if self._fused:
-            section, values = sim.observed_section()
-            return (tuple(map(values.item, self._limit_index)),
-                    self._codec.pack_section(section, sim.frame, time.time(), slow))
+            store = self._codec.tail_store(slow)
+            if store is not None:
+                sim.set_frame_tail(*store)
+            packed, bits = sim.served_state(None if stamped else time.time())
+            return bits, packed
         values = sim.observe()
         return (tuple(values[i] for i in self._limit_index),
                 self._codec.pack(values, sim.frame, time.time(), slow))
@@ -587,10 +601,17 @@ class Server:
             if self.on_event is not None:
                 self.on_event(msg)
 
-    def _check_limits(self, values: tuple) -> None:
-        """values: this frame's (heating, qbar, load factor), each None where absent."""
+    def _check_limits(self, values) -> None:
+        """values: this frame's (heating, qbar, load factor), each None where absent; or,
+        from the compiled served frame, an int of bits (bit i: limit i above), the values
+        read only when a bit changed."""
         if not (self._glider_limits or getattr(self.sim, "glider_limits_now", False)):
             return                # the h-V diagram's limits (docs/model/reentry.md 11.1) are the glider's
+        if values.__class__ is int:
+            if values == self._above_bits:
+                return
+            self._above_bits = values
+            values = tuple(map(self.sim.observed_values().item, self._limit_index))
         h, q, n = values
         was = self._above
         # an absent value (None) leaves its side as it was; per frame one tuple, one compare
