@@ -49,7 +49,8 @@ STATE_FIELDS = {
     "epoch": ("int", "increments on reset and restore; a frame is identified by (epoch, frame)"),
     "frame": ("int", "frames since the epoch's start"),
     "t_s": ("s", "sim time, frame * steps_per_frame * dt from integers"),
-    "wall_time_s": ("s", "server wall clock (UNIX time) when the frame was published"),
+    "wall_time_s": ("s", "server wall clock (UNIX time) when the frame was served: read as "
+                    "its step starts (under a millisecond before it is published)"),
     "speed": ("x or 'max'", "speed factor in force"),
     "every": ("int", "publishing decimation: every n-th frame is sent"),
     "run_state": ("str", "running | paused | ended"),
@@ -291,6 +292,11 @@ LOAD_FACTOR_LIMIT_G = 5.0
 
 # what changed on the wire, newest first: (schema version, what)
 WIRE_CHANGES = (
+    (1, "under the compiled kernel the production glider's served frame writes the whole "
+        "state frame, tail included (sim_server/kernel/served_frame.py): the same fields, "
+        "order and encoding, the same bytes for the same values. `wall_time_s` is read as the "
+        "paced frame's step starts instead of just before its publication (tens of "
+        "microseconds earlier). The schema version stays 1."),
     (1, "a command's `at_event` also takes a mission's own events (" + ", ".join(
         MISSION_EVENT_NAMES[len(EVENT_NAMES):]) + "), as a mission file's `at_event` and a "
         "script's `at burn end ...` do; a core that does not raise the event (a re-entry "

@@ -470,8 +470,9 @@ class Server:
         its outputs computed once and packed once; the session record is the same bytes as
         the Zenoh state frame. `stamped`: the frame's wall time was set before its step."""
         sim = self.sim
+        w = self.writer
         publish = sim.frame % self.every == 0 or sim.ended
-        record = self.writer is not None and self.writer.wants_state(sim)
+        record = w is not None and w.wants_state(sim)
         packed = None
         if publish or record:
             limits, packed = self._observe_and_pack(stamped)
@@ -479,12 +480,14 @@ class Server:
                 self._put_state(limits, packed)
                 self._status_now = (sim.t_s, sim.frame, self._status_slow)   # a frame moved on
                 self._status_bytes = None
-        if self.writer is not None:
+        if w is not None:
             # no `extra`: a state this frame records is `packed`; a frame it does not record
             # needs none (the state_extra dict per frame was built for nothing)
-            self.writer.after_frame(sim, None, packed=packed if record else None)
-            self._check_writer()
-        self._publish_core_events()
+            w.after_frame(sim, None, packed=packed if record else None)
+            if w.failed:
+                self._check_writer()
+        if self._events_sent != len(sim.events):
+            self._publish_core_events()
 
     def _observe_and_pack(self, stamped: bool = False) -> tuple:
         """This frame boundary's (limits, packed state frame): the limits as the values of
@@ -521,8 +524,9 @@ class Server:
                                   "every": self.every, "run_state": run_state,
                                   "last_command": sim.last_command})
 
-    def _put_state(self, limits: tuple, packed: bytes) -> None:
-        self._check_limits(limits)
+    def _put_state(self, limits, packed: bytes) -> None:
+        if limits != self._above_bits:      # the served frame's bits unchanged: nothing to check
+            self._check_limits(limits)
         try:
             self.pub_state.put(packed)
         except Exception:           # the session is closing
