@@ -9,13 +9,18 @@
   figure is extrapolated from the measured wall per run and printed as such;
 - vehicle-steps/s per core: a campaign's integration steps over its wall time on one worker,
   against JSBSim's `ball` script stepped in this process (goal >= 5x), for the `--eff-runs`
-  campaign (the figure) and the `--subset` one beside it;
+  campaign (the figure) and the `--subset` one beside it; and beside it the same per CPU
+  second (the worker's CPU time for the campaign, ball's process's for ball), which the
+  machine's other load moves less;
 - parallel efficiency: wall on 1 worker / (2 x wall on 2 workers), the same runs on both, for
   `--eff-runs` runs (200: about 5 s on one worker, so the pool's start and the last chunk's
   tail are not what is measured; the figure) and for the `--subset` runs beside it (1 s
   campaigns, where they weigh) (goal >= 0.9);
 - the cost of sampling: CPU ms a run in this process with the samples taken inside the
   compiled loop (the campaign's path) against taken from Python (the earlier path);
+- where a run's CPU goes (`--eff-runs` runs, one worker's work in this process): the
+  scenario's build, the core's rebinding, the compiled flight, the event and end records, the
+  runs.jsonl line, and the compiled flight's own steps/s;
 - dask overhead per run: the same subset through a dask LocalCluster (2 worker processes, one
   thread each, loopback) minus the local pool, per run; the cluster's start-up and warm-up
   (import and kernel load in each worker) are printed apart, once, and the round trip of an
@@ -32,6 +37,7 @@ Every campaign goes through sim_server.montecarlo.campaign.fly_campaign, the cod
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
 import sys
@@ -112,6 +118,74 @@ def sampling_cost(folder: str, n: int = 8) -> tuple[float, float]:
     return cost[0], cost[1]
 
 
+def phase_split(folder: str, n: int = 200) -> None:
+    """Where a run's CPU goes, on one worker: the campaign's worker function (flight.fly_runs)
+    flies the nominal and n dispersed runs in this process with each phase's functions wrapped
+    in CPU-time counters (restored afterwards); printed per run and as shares. The parent's
+    work (draws, collecting lines) and the pool's IPC are the 1-worker campaign's wall less
+    this, printed with the campaigns."""
+    from sim_server import simulation
+    from sim_server.cli.run_cmd import dt_overrides
+    from sim_server.montecarlo import campaign as mc
+    from sim_server.montecarlo import flight
+    from sim_server.montecarlo.dispersions import load_dispersions
+
+    path = os.path.join(folder, "disp_phases.toml")
+    with open(path, "w") as fh:
+        fh.write(DISPERSIONS)
+    disp = load_dispersions(path, "case3")
+    camp = mc.Campaign("case3", n, 2026, path, DISPERSIONS,
+                       tuple(dt_overrides("case3", (), 0.1)))
+    t0 = time.process_time()
+    runs = [(i, *mc.run_items(camp, disp, i)) for i in [mc.NOMINAL] + list(range(n))]
+    t_draw = time.process_time() - t0
+    flight.fly_runs("case3", runs[:2])            # kernels loaded, the worker's core built
+    acc: dict = {}
+    wrapped = [(flight, "_vehicle", "vehicle kind (cached per worker)"),
+               (flight, "_scenario", "scenario: --set items applied, validated, built"),
+               (simulation.Simulation, "rebind", "core rebound to the run's scenario"),
+               (simulation.Simulation, "step_frames", "compiled flight (with its samples)"),
+               (simulation.Simulation, "_kernel_flags", "  of which: event and end records"),
+               (simulation.Simulation, "peak_sample", "samples at Python's boundaries"),
+               (json, "dumps", "the runs.jsonl line")]
+    saved = [(owner, name, getattr(owner, name)) for owner, name, _ in wrapped]
+
+    def timed(label, fn):
+        def w(*a, **k):
+            c0 = time.process_time()
+            try:
+                return fn(*a, **k)
+            finally:
+                acc[label] = acc.get(label, 0.0) + time.process_time() - c0
+        return w
+
+    try:
+        for (owner, name, label), (_o, _n, fn) in zip(wrapped, saved):
+            setattr(owner, name, timed(label, fn))
+        c0 = time.process_time()
+        lines = flight.fly_runs("case3", runs)
+        total = time.process_time() - c0
+    finally:
+        for owner, name, fn in saved:
+            setattr(owner, name, fn)
+    steps = sum(json.loads(line)["steps"] for _i, line in lines)
+    k = n + 1
+    print(f"  where a run's CPU goes, {k} runs in this process (one worker's work, CPU time):")
+    print(f"    {'draws (the parent)':52s} {t_draw / k * 1000:6.3f} ms a run")
+    for _o, _n, label in wrapped:
+        v = acc.get(label, 0.0)
+        print(f"    {label:52s} {v / k * 1000:6.3f} ms a run  {v / total * 100:5.1f} %")
+    kern = acc[wrapped[3][2]] - acc[wrapped[4][2]]
+    print(f"    {'all (fly_runs)':52s} {total / k * 1000:6.3f} ms a run; "
+          f"{steps / kern:,.0f} steps/s CPU inside the compiled flight, {steps / total:,.0f} "
+          "overall")
+
+
+def _cpu_s() -> float:
+    """This process's CPU seconds so far (run in a pool's worker)."""
+    return time.process_time()
+
+
 def _tiny_task(i: int) -> int:
     return i
 
@@ -181,17 +255,20 @@ def main() -> None:
     c_in, c_py = sampling_cost(folder)
     print(f"  CPU a run, one process: samples in the compiled loop {c_in:.1f} ms, from Python "
           f"{c_py:.1f} ms ({c_py / c_in:.2f}x)")
-    walls, res, rtt = {}, {}, {}
-    balls = []
+    phase_split(folder, a.eff_runs)
+    walls, res, rtt, cpus = {}, {}, {}, {}
+    balls, balls_cpu = [], []
     if not a.no_jsbsim:
-        from bench_steps import bench_jsbsim
+        from bench_steps import jsbsim_rates
 
     def ball() -> float:
         cwd = os.getcwd()
         try:
-            return bench_jsbsim()
+            wall_rate, cpu_rate = jsbsim_rates()
         finally:
             os.chdir(cwd)
+        balls_cpu.append(cpu_rate)
+        return wall_rate
 
     # both pools at once, their campaigns interleaved (1 worker, 2 workers, JSBSim, again):
     # a drift of the machine's load moves both sides of each repeat's ratio alike
@@ -203,8 +280,11 @@ def main() -> None:
         for n in (a.subset, a.eff_runs):
             for _ in range(a.repeats):
                 for k, ex in pools.items():
+                    c0 = ex.submit(_cpu_s).result() if k == 1 else 0.0
                     w, steps, done = campaign(n, ex, folder, k)
                     walls.setdefault((k, n), []).append(w)
+                    if k == 1:          # the one worker's CPU time for the campaign
+                        cpus.setdefault(n, []).append(ex.submit(_cpu_s).result() - c0)
                     res[k, n] = (steps, done)
                 if not a.no_jsbsim and n == a.eff_runs:
                     balls.append(ball())
@@ -230,6 +310,13 @@ def main() -> None:
                   f"run after each {a.eff_runs + 1}-run pair): "
                   f"{_median(per_core) / _median(balls):.2f}x; per repeat "
                   f"{', '.join(f'{r:.2f}' for r in ratios)}x (goal >= 5x)")
+            # the same per CPU second (the worker's, ball's process's): what the shared
+            # machine's other load takes from the wall figures is not in these
+            per_cpu = [res[1, n][0] / c for c in cpus[n]]
+            r_cpu = [c / b for c, b in zip(per_cpu, balls_cpu)]
+            print(f"    per CPU second instead of wall: {_median(per_cpu):,.0f}, ball "
+                  f"{_median(balls_cpu):,.0f}: {_median(per_cpu) / _median(balls_cpu):.2f}x; "
+                  f"per repeat {', '.join(f'{r:.2f}' for r in r_cpu)}x")
     n_sub = a.subset + 1
     if not a.no_dask:
         from dask.distributed import Client, LocalCluster

@@ -114,6 +114,11 @@ def bench_boost(sim_seconds: float, kernel_name: str, batch: bool) -> float:
 
 
 def bench_jsbsim() -> float:
+    return jsbsim_rates()[0]
+
+
+def jsbsim_rates() -> tuple[float, float]:
+    """JSBSim's ball script: (steps per wall second, steps per CPU second of this process)."""
     import jsbsim
 
     os.chdir(tempfile.mkdtemp(prefix="jsbsim-bench-"))   # the ball script writes BallOut.csv here
@@ -121,10 +126,10 @@ def bench_jsbsim() -> float:
     fdm.set_debug_level(0)
     fdm.load_script("scripts/ball.xml")
     fdm.run_ic()
-    n, t0 = 0, time.perf_counter()
+    n, t0, c0 = 0, time.perf_counter(), time.process_time()
     while fdm.run():
         n += 1
-    return n / (time.perf_counter() - t0)
+    return n / (time.perf_counter() - t0), n / (time.process_time() - c0)
 
 
 def startup_s(cache_home: str) -> float:
