@@ -96,6 +96,9 @@ def main():
           f"load average {os.getloadavg()[0]:.2f} (a shared machine inflates every part)")
     print(f"{'part':32s} {'p50 us':>8s} {'p99 us':>8s}")
     for name, xs in d["parts"].items():
+        if not xs:          # the server calls it only when there is something to do
+            print(f"{name:32s} {'-':>8s} {'-':>8s}  (not called in a plain frame)")
+            continue
         print(f"{name:32s} {pct(xs, .5) / 1e3:8.1f} {pct(xs, .99) / 1e3:8.1f}")
     fc = d["frame_cpu_s"]
     print(f"{'whole frame (thread CPU)':32s} {1e6 * pct(fc, .5):8.1f} {1e6 * pct(fc, .99):8.1f}")
