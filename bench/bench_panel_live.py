@@ -2,16 +2,18 @@
 
     python bench/bench_panel_live.py [--scenario case2] [--speed 5] [--watch S] [--every S]
                                      [--join start|mid] [--viewport 1280x800]
+                                     [--capture page|screenshot]
 
 A real `udoftt serve SCENARIO --speed SPEED`, `udoftt panel --connect --web --save` on it, and
-rerun's web viewer in Debian's headless chromium (playwright, SwiftShader), opened while the
+rerun's web viewer in Debian's headless chromium (playwright, llvmpipe), opened while the
 server waits at t 0 (`--join start`, the flight started once the panel shows) or while the
 flight is under way (`--join mid`), watched for `--watch` wall seconds (default: the whole
-flight, Case II 3,061 s of sim time, boost01 300 s), a screenshot of the readout every
-`--every` s (tests/web_viewer.watch_live). Prints the time from opening the page to the first screenshot
-whose readout shows a sim time, the lag of the page behind the server (median and max, in wall
-seconds and in sim seconds; each screenshot stamped when it returned, an upper bound, and when
-it was asked for, a lower one), the
+flight, Case II 3,061 s of sim time, boost01 300 s), the readout read every `--every` s
+(tests/web_viewer.watch_live: `--capture page`, the page copies it out of the next frame drawn
+and stamps when that frame was complete; `--capture screenshot`, CDP screenshots stamped when
+returned, an upper bound, and when asked for, a lower one). Prints the time from opening the
+page to the first screenshot whose readout shows a sim time, the lag of the page behind the
+server (median and max, in wall seconds and in sim seconds), the
 size of the saved .rrd and whether `rerun rrd stats` calls it unoptimized, and the load
 average (the machine may be shared: the figures are that run's).
 """
@@ -38,21 +40,23 @@ def main() -> None:
     ap.add_argument("--every", type=float, default=1.0)
     ap.add_argument("--join", choices=("start", "mid"), default="start")
     ap.add_argument("--viewport", default="1280x800", help="WxH page pixels")
+    ap.add_argument("--capture", choices=("page", "screenshot"), default="page")
     a = ap.parse_args()
     from tests import web_viewer
     watch = a.watch or FLIGHT_S.get(a.scenario, 600.0) / a.speed + 15.0
     with tempfile.TemporaryDirectory() as tmp:
         r = web_viewer.watch_live(a.scenario, a.speed, watch, Path(tmp), sim_id="bench",
                                   every_s=a.every, server_args=("--exit-at-end",), join=a.join,
-                                  viewport=tuple(int(x) for x in a.viewport.split("x")))
+                                  viewport=tuple(int(x) for x in a.viewport.split("x")),
+                                  capture=a.capture)
         stats = web_viewer.rrd_stats(r["rrd"])
         size_mb = os.path.getsize(r["rrd"]) / 1e6
     lags = r["lags"]
     print(f"{a.scenario} at {a.speed:g}x, joined at the {a.join}, {a.viewport}, watched "
-          f"{watch:.0f} s: {len(r['frames'])} screenshots, "
+          f"{watch:.0f} s: {len(r['frames'])} readouts captured ({a.capture}), "
           f"{len(r['shown'])} with a readable sim t")
-    print(f"the viewer drew {r.get('viewer_fps', float('nan')):.2f} frames a second (it takes in"
-          " new data about 10 ms per drawn frame)")
+    print(f"the viewer drew {r.get('viewer_fps', float('nan')):.2f} frames a second, WebGL on "
+          f"{r.get('webgl')}")
     first = r["first_render_s"]
     print(f"first render: {'never' if first is None else f'{first:.1f} s'} after opening the page"
           " (goal <= 30 s)")
@@ -61,7 +65,7 @@ def main() -> None:
         low = [x[5] for x in lags]
         print(f"lag behind the server: median {statistics.median(wall):.2f} s wall "
               f"({statistics.median(sim):.1f} s sim), max {max(wall):.2f} s wall "
-              f"({max(sim):.1f} s sim) over {len(lags)} screenshots (goal <= 2 s); from the "
+              f"({max(sim):.1f} s sim) over {len(lags)} readouts (goal <= 2 s); from the "
               f"request stamps median {statistics.median(low):.2f} s, max {max(low):.2f} s")
     print(f".rrd {size_mb:.2f} MB (goal <= 10 MB), "
           f"{'UNOPTIMIZED' if 'unoptimized' in stats else 'no unoptimized warning'}")

@@ -4,10 +4,13 @@
     python bench/bench_viewer_intake.py [--chunks 10 100 200] [--points 50] [--timeout 240]
 
 For each N: a recording with N static entities, one short line strip each (one chunk each; the
-last one red, the others blue), hosted by rerun's gRPC server sink and web viewer on loopback,
-and the page opened in Debian's chromium (playwright, WebGL on SwiftShader, 1280x800). Prints
-the seconds from opening the page to the first screenshot with the red strip drawn (every
-chunk taken in) and that minus the time the first strip appeared (the intake of N-1 chunks).
+last one red, the others blue) in a square grid of cells, so that each strip is drawn at least
+a few pixels wide whatever N (a single row of N strips, as this bench first had, shrinks each
+to a few pixels when the view keeps its aspect ratio, and the red one was then too small to be
+found: that read as "not all drawn"), hosted by rerun's gRPC server sink and web viewer on
+loopback, and the page opened in Debian's headless chromium (playwright, tests/web_viewer.py's
+WebGL, 1280x800). Prints the seconds from opening the page to the first screenshot with the
+red strip drawn (every chunk taken in) and that minus the time the first strip appeared.
 """
 from __future__ import annotations
 
@@ -35,15 +38,17 @@ def one(n: int, points: int, timeout_s: float, tmp: str):
     grpc_port, web_port = free_port(), free_port()
     rec = rr.RecordingStream("udoftt_intake", recording_id=f"intake-{n}")
     sink = rr.GrpcServerSink(bind_ip="127.0.0.1", port=grpc_port)
+    side = max(1, int(np.ceil(np.sqrt(n))))
     bp = rrb.Blueprint(rrb.Spatial2DView(origin="/", visual_bounds=rrb.VisualBounds2D(
-        x_range=[-1.0, n + 1.0], y_range=[-1.0, 2.0])))
+        x_range=[-0.5, side + 0.5], y_range=[-0.5, side + 0.5])))
     rec.set_sinks(sink, default_blueprint=bp)
     rr.serve_web_viewer(web_port=web_port, open_browser=False)
     for i in range(n):
-        xy = np.column_stack([np.linspace(i, i + 0.8, points), np.linspace(0.0, 1.0, points)])
+        x0, y0 = i % side, i // side
+        xy = np.column_stack([np.linspace(x0, x0 + 0.8, points), np.linspace(y0, y0 + 0.8, points)])
         rec.log(f"strips/{i:04d}", rr.LineStrips2D([xy], colors=[(255, 0, 0) if i == n - 1
                                                               else (0, 0, 255)],
-                                                   radii=rr.Radius.ui_points(4.0)), static=True)
+                                                   radii=rr.Radius.ui_points(3.0)), static=True)
     url = (f"http://127.0.0.1:{web_port}/?url="
            + urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe=""))
     png = os.path.join(tmp, f"intake-{n}.png")

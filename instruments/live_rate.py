@@ -15,13 +15,14 @@ minutes behind. Live, the panel therefore logs:
   about half of the chunks; the readout, which shows the sim time, stays at `display_hz`);
 - the heavy displays (h-V point, map position, 3-D vehicle, ADI, readout) at most
   `display_hz` times a wall second (default 1), always the newest frame, and always the last
-  frame of a run. Each display entity is a chunk of its own: at 5 Hz the panel sent about 80
-  chunks a wall second, and rerun's web viewer, which ingests incoming data only about 10 ms per
-  rendered frame, fell minutes behind when a frame took seconds (software rendering); at 1 Hz
-  it sends about a third of that.
+  frame of a run. Each display entity is a chunk of its own: at 5 Hz, with a nine-entity ADI,
+  the panel sent about 80 chunks a wall second and rerun's web viewer on a software renderer
+  fell minutes behind; at 1 Hz it sends about 25. At 2 Hz the readout is half as stale, but
+  the worst lag behind the server did not improve (docs/panel.md, "Watching live in a
+  browser").
 
-rerun's batcher (`flush_tick`, see `recording`) then gathers the display rows of a quarter second
-into one chunk per entity. On close the saved .rrd is compacted (instruments.logging_sinks).
+rerun's batcher (`flush_tick`, see `recording`) then gathers the display rows of a tenth of a
+second into one chunk per entity. On close the saved .rrd is compacted (instruments.logging_sinks).
 """
 from __future__ import annotations
 
@@ -30,14 +31,15 @@ import math
 import numpy as np
 
 SERIES_EVERY_S = 0.1      # sim seconds between series samples (a session's 10 Hz)
-FLUSH_EVERY_S = 2.0       # wall seconds between series batches (the viewer's intake, below)
-DISPLAY_HZ = 1.0          # display updates per wall second (see the docstring: the viewer's intake)
-BATCH_FLUSH_TICK_S = 0.25  # rerun batcher: wall seconds of rows gathered into one chunk
+FLUSH_EVERY_S = 2.0       # wall seconds between series batches (one chunk per series entity each)
+DISPLAY_HZ = 1.0          # display updates per wall second (see the docstring)
+BATCH_FLUSH_TICK_S = 0.1  # rerun batcher: wall seconds of rows gathered into one chunk
 
 
 def recording(application_id: str, recording_id: str):
     """The live recording, made the global default; its batcher gathers rows for
-    BATCH_FLUSH_TICK_S (rerun's default is 0.2 s, five chunks per entity a second)."""
+    BATCH_FLUSH_TICK_S (rerun's default is 0.2 s; a display tick's rows are one chunk per
+    entity either way, and a shorter tick sends them sooner)."""
     import rerun as rr
 
     return rr.RecordingStream(application_id, recording_id=recording_id, make_default=True,

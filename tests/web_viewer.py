@@ -1,6 +1,7 @@
 """The panel in rerun's web viewer, for the browser tests: `udoftt panel --web` in a
-subprocess, Debian's chromium driven by playwright (loopback only, SwiftShader), pixel counts
-of a view's colours and OCR of the titles with tesseract."""
+subprocess, Debian's chromium driven by playwright (headless, loopback only, WebGL rendered on
+the CPU by Mesa's llvmpipe), pixel counts of a view's colours and OCR of the titles with
+tesseract."""
 from __future__ import annotations
 
 import contextlib
@@ -17,14 +18,32 @@ import numpy as np
 from tests.conftest import REPO
 from tests.server_harness import free_port
 
-BROWSER_ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-                "--disable-background-networking", "--disable-dev-shm-usage"]
+# WebGL without a GPU: headless chromium's default is SwiftShader (ANGLE on its Vulkan); told to
+# use the GPU through ANGLE's GL-on-EGL backend it gets Mesa's llvmpipe (Debian's libegl-mesa0,
+# libgl1-mesa-dri), which draws the live panel's frames in about 40 % of SwiftShader's CPU time
+# here (docs/panel.md, "Watching live in a browser").
+BROWSER_ARGS = ["--no-sandbox", "--enable-gpu", "--ignore-gpu-blocklist", "--use-gl=angle",
+                "--use-angle=gl-egl", "--disable-background-networking",
+                "--disable-dev-shm-usage"]
+
+WEBGL_RENDERER_JS = """() => { const gl = document.createElement('canvas').getContext('webgl2');
+  if (!gl) return 'no WebGL 2';
+  const info = gl.getExtension('WEBGL_debug_renderer_info');
+  return info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER); }"""
+
+
+def webgl_renderer(page) -> str:
+    """The page's WebGL 2 renderer, e.g. "ANGLE (Mesa/X.org, llvmpipe (LLVM 15.0.6 256 bits),
+    OpenGL ES 3.2)"; the browser tests say what they drew with."""
+    return page.evaluate(WEBGL_RENDERER_JS)
 
 
 def chromium() -> str:
     path = shutil.which("chromium") or "/usr/bin/chromium"
     assert os.path.exists(path), "apt-get install -y chromium tesseract-ocr"
     assert shutil.which("tesseract"), "apt-get install -y tesseract-ocr"
+    import ctypes.util
+    assert ctypes.util.find_library("EGL_mesa"), "apt-get install -y libegl-mesa0 libgl1-mesa-dri"
     return path
 
 
@@ -138,22 +157,37 @@ class SimClock:
         return float(np.interp(sim_t, t[i0:], w[i0:]))
 
 
+def _tesseract_sim_t(img, psm: str, work_dir) -> float | None:
+    from PIL import Image
+
+    img = img.resize((img.width * 3, img.height * 3), Image.LANCZOS)
+    out = os.path.join(str(work_dir), "readout.png")
+    img.save(out)
+    text = subprocess.run(["tesseract", out, "-", "--psm", psm], capture_output=True, text=True,
+                          timeout=120).stdout
+    m = SIM_T.search(text.replace("\n", " "))
+    return float(m.group(1).replace(",", "")) if m else None
+
+
+# the readout's first line ("sim t 1,234.5 s  h") within its box: find_readout_box's pad puts it
+# at the box's top left
+READOUT_LINE = (0, 0, 170, 22)
+
+
 def readout_sim_t(png: str, box, work_dir) -> float | None:
     """The sim time the panel's readout shows in a screenshot: the readout's tile cropped
     (box: left, top, right, bottom in page pixels; None: the png is that box already), 3x
-    upscaled, read by tesseract."""
+    upscaled, read by tesseract: its first line alone as one line of text (read right far more
+    often than the tile with the events table beside it), else the whole box as a block."""
     from PIL import Image
 
     img = Image.open(png).convert("L")
     if box is not None:
         img = img.crop(box)
-    img = img.resize((img.width * 3, img.height * 3), Image.LANCZOS)
-    out = os.path.join(str(work_dir), "readout.png")
-    img.save(out)
-    text = subprocess.run(["tesseract", out, "-", "--psm", "6"], capture_output=True, text=True,
-                          timeout=120).stdout
-    m = SIM_T.search(text.replace("\n", " "))
-    return float(m.group(1).replace(",", "")) if m else None
+    line = img.crop((READOUT_LINE[0], READOUT_LINE[1], min(READOUT_LINE[2], img.width),
+                     min(READOUT_LINE[3], img.height)))
+    t = _tesseract_sim_t(line, "7", work_dir)
+    return t if t is not None else _tesseract_sim_t(img, "6", work_dir)
 
 
 def find_readout_box(png: str, work_dir, pad=(12, 8, 360, 40)):
@@ -197,21 +231,64 @@ def screenshots(page, seconds: float, every_s: float, out_dir, prefix: str = "sh
     return shots
 
 
-# Counts the page's animation frames: the viewer (egui) draws one per requestAnimationFrame, and
-# takes in new data only about 10 ms per drawn frame, so its frame rate bounds what it can follow.
-COUNT_FRAMES_JS = """
-window.__frames = 0;
+# In the page: counts its animation frames (the viewer, egui, draws one per requestAnimationFrame)
+# and, when asked (window.__grab = {x, y, w, h, asked}), copies the box of the frame just drawn
+# into a 2-D canvas at the end of that frame's callback, while the WebGL drawing buffer still
+# holds it, reads a pixel back (which waits for the rasterizer to finish the frame) and stamps
+# the moment (the page's clock, ms since the epoch): the frame's pixels were complete then, and
+# the compositor puts them on screen right after.
+PAGE_JS = """
+window.__frames = 0; window.__grab = null; window.__grabs = [];
 const _raf = window.requestAnimationFrame.bind(window);
-window.requestAnimationFrame = (cb) => _raf((t) => { window.__frames++; cb(t); });
+window.requestAnimationFrame = (cb) => _raf((t) => {
+  window.__frames++;
+  cb(t);
+  const g = window.__grab;
+  const src = document.getElementById('the_canvas_id');
+  if (g !== null && src && src.width > 0) {
+    window.__grab = null;
+    const c = document.createElement('canvas');
+    c.width = g.w; c.height = g.h;
+    const ctx = c.getContext('2d', {willReadFrequently: true});
+    ctx.drawImage(src, g.x, g.y, g.w, g.h, 0, 0, g.w, g.h);
+    ctx.getImageData(0, 0, 1, 1);
+    window.__grabs.push({asked: g.asked, ready: performance.timeOrigin + performance.now(),
+                         png: c.toDataURL('image/png')});
+  }
+});
 """
+
+
+def page_grabs(page, seconds: float, every_s: float, out_dir, box, prefix: str = "grab"):
+    """[(wall time asked, wall time the frame was complete, png path)]: every `every_s` for
+    `seconds`, the readout's box (left, top, right, bottom page pixels) of the next frame the
+    viewer draws, copied by the page itself (PAGE_JS); a frame is stamped when drawn, not when
+    a screenshot of it got back (CDP screenshots took 1-2 s here, most of it waiting)."""
+    import base64
+
+    shots = []
+    x, y, w, h = box[0], box[1], box[2] - box[0], box[3] - box[1]
+    end = time.time() + seconds
+    while time.time() < end:
+        t0 = time.time()
+        page.evaluate("(g) => { window.__grab = g; }",
+                      {"x": x, "y": y, "w": w, "h": h, "asked": t0 * 1000.0})
+        page.wait_for_timeout(max(0.0, every_s - (time.time() - t0)) * 1000.0)
+        for g in page.evaluate("() => window.__grabs.splice(0)"):
+            path = os.path.join(str(out_dir), f"{prefix}-{len(shots):03d}.png")
+            with open(path, "wb") as f:
+                f.write(base64.b64decode(g["png"].split(",", 1)[1]))
+            shots.append((g["asked"] / 1000.0, g["ready"] / 1000.0, path))
+    return shots
 
 
 def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id="live",
                every_s: float = 1.0, server_args=(), panel_args=(), join: str = "start",
-               viewport=(1280, 800), first_render_timeout_s: float = 60.0):
+               viewport=(1280, 800), first_render_timeout_s: float = 60.0,
+               capture: str = "page"):
     """A real `udoftt serve SCENARIO --speed SPEED`, `udoftt panel --connect --web --save` on
     it, and the web viewer in headless chromium, watched for `watch_s` wall seconds of flight,
-    a screenshot of the readout every `every_s`.
+    the readout read every `every_s`.
 
     join "start": the page is opened while the server waits paused at t 0 (a user opening the
     panel, then starting the flight); once the readout shows (first_render_s: from opening the
@@ -219,18 +296,22 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
     resumed first and the page opened while the flight is under way (the viewer then takes in
     the history first).
 
-    The readout's box is found by tesseract on a whole-page screenshot; from then on only that
-    box is shot (a small clip, so a screenshot takes little from the viewer) and read after the
-    watch. Each screenshot is stamped when it was asked for and when it returned: the frame it
-    shows was drawn in between, so the lag from the return stamp is an upper bound and from the
-    request stamp a lower one. Returns a dict: first_render_s, lags [(wall returned, shown sim
-    t, server sim t then, lag in sim s, lag in wall s (upper), lag in wall s (lower))] while the
-    server flies, shown, frames, viewer_fps, the .rrd path and the load average."""
+    The readout's box is found by tesseract on whole-page screenshots. Then, capture "page"
+    (default): the page copies that box out of the next frame the viewer draws and stamps when
+    the frame's pixels were complete (PAGE_JS, page_grabs); the lag is the server's sim time
+    then minus the readout's, in wall seconds. capture "screenshot": CDP screenshots of the box,
+    each stamped when asked for and when returned, so the lag from the return stamp is an upper
+    bound and from the request stamp a lower one (a screenshot took 1-2 s here, most of it
+    waiting for a frame). The images are read after the watch. Returns a dict: first_render_s,
+    lags [(wall drawn (page) or returned (screenshot), shown sim t, server sim t then, lag in
+    sim s, lag in wall s, lag in wall s from the request)] while the server flies, shown,
+    frames, viewer_fps, webgl (the renderer), the .rrd path and the load average."""
     from playwright.sync_api import sync_playwright
 
     from tests.server_harness import ServerProcess
 
     assert join in ("start", "mid"), join
+    assert capture in ("page", "screenshot"), capture
     rrd = os.path.join(str(tmp_path), f"{scenario}-live.rrd")
     srv = ServerProcess(scenario, tmp_path, "--speed", str(speed), "--paused", *server_args,
                         sim_id=sim_id)
@@ -247,12 +328,13 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
                 browser = p.chromium.launch(executable_path=chromium(), args=BROWSER_ARGS,
                                             headless=True)
                 page = browser.new_page(viewport={"width": viewport[0], "height": viewport[1]})
-                page.add_init_script(COUNT_FRAMES_JS)
+                page.add_init_script(PAGE_JS)
                 page.route("**/*", lambda r: r.continue_()
                            if urllib.parse.urlparse(r.request.url).hostname
                            in ("127.0.0.1", "localhost") else r.abort())
                 t_open = time.time()
                 page.goto(url + "&renderer=webgl&persist=0", wait_until="domcontentloaded")
+                out["webgl"] = webgl_renderer(page)
                 # the readout's box: whole-page shots until tesseract finds "sim t"
                 deadline = t_open + first_render_timeout_s
                 n = 0
@@ -269,8 +351,12 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
                 if box is not None:
                     if join == "start":
                         srv.control("resume")
-                    frames = screenshots(page, watch_s, every_s, tmp_path, prefix=scenario,
-                                         clip=box)
+                    if capture == "page":
+                        frames = page_grabs(page, watch_s, every_s, tmp_path, box,
+                                            prefix=scenario)
+                    else:
+                        frames = screenshots(page, watch_s, every_s, tmp_path,
+                                             prefix=scenario, clip=box)
                 out["viewer_fps"] = page.evaluate("window.__frames") / (time.time() - t_open)
                 browser.close()
             clock.stop()

@@ -1,0 +1,64 @@
+"""The panel watched live in the web viewer, as a user would: a real server at 5x, `udoftt
+panel --connect --web --save` on it, rerun's web viewer in Debian's headless chromium
+(playwright, loopback only, 1280x800, WebGL drawn on the CPU by Mesa's llvmpipe). The page is
+opened while the server waits at t 0 and the flight is started once the panel shows; the sim
+time the page shows is the panel's own readout ("sim t ... s"), copied by the page out of the
+frames the viewer draws, each stamped when its pixels were complete, and read by tesseract;
+the server's sim time at that wall time comes from its status replies polled meanwhile
+(tests/web_viewer.py, watch_live).
+
+Must show (issue 17): the page draws the live panel within 30 s of being opened and then stays
+at most 2 s (wall) behind the server; the saved .rrd is at most 10 MB with no "unoptimized"
+warning from `rerun rrd stats`. Timing: software rendering takes about a core; with other
+heavy work beside it the viewer falls behind (docs/panel.md, "Watching live in a browser"),
+so this is a test for a quiet machine, as CI's is.
+"""
+from __future__ import annotations
+
+import os
+import statistics
+
+import pytest
+
+from tests import web_viewer
+
+pytestmark = pytest.mark.slow
+
+FIRST_RENDER_S = 30.0
+LAG_WALL_S = 2.0
+RRD_MB = 10.0
+
+
+def _check(r, speed):
+    lags = r["lags"]
+    summary = (f"first render {r['first_render_s']}, {len(r['frames'])} frames captured, "
+               f"{len(r['shown'])} readouts, viewer {r.get('viewer_fps', float('nan')):.2f} "
+               f"frames/s, load {r['load_before']} -> {r.get('load_after')}, WebGL on {r.get('webgl')}")
+    assert r["readout_box"] is not None, "the readout never appeared: " + summary
+    assert r["first_render_s"] is not None and r["first_render_s"] <= FIRST_RENDER_S, summary
+    assert len(lags) >= 10, summary
+    wall = [lag[4] for lag in lags]
+    sim = [lag[3] for lag in lags]
+    print(f"{summary}; lag wall median {statistics.median(wall):.2f} s, max {max(wall):.2f} s "
+          f"(from the request stamps: max {max(lag[5] for lag in lags):.2f} s); "
+          f"sim median {statistics.median(sim):.2f} s, max {max(sim):.2f} s at {speed}x")
+    assert min(sim) > -0.5 * speed, lags          # never ahead of the server (an OCR misread)
+    assert max(wall) <= LAG_WALL_S, [(round(w, 1), s, round(t, 1)) for w, s, t, *_ in lags]
+    stats = web_viewer.rrd_stats(r["rrd"])
+    assert "unoptimized" not in stats, stats[-800:]
+    assert os.path.getsize(r["rrd"]) <= RRD_MB * 1e6, os.path.getsize(r["rrd"])
+
+
+def test_case2_live_at_5x_in_the_web_viewer(tmp_path):
+    """Case II at 5x, watched for its first 120 wall seconds (600 s of sim time: the entry,
+    the first altitude minimum and maximum, the footprint refreshed; bench/bench_panel_live.py
+    watches the whole flight)."""
+    r = web_viewer.watch_live("case2", 5.0, 120.0, tmp_path, sim_id="c2live", every_s=1.0)
+    _check(r, 5.0)
+
+
+def test_boost01_live_at_5x_in_the_web_viewer(tmp_path):
+    """Martinsen's trajectory 1 at 5x, the whole boost (300 s of sim time, 60 wall seconds)."""
+    r = web_viewer.watch_live("boost01", 5.0, 65.0, tmp_path, sim_id="b1live", every_s=1.0,
+                              server_args=("--exit-at-end",))
+    _check(r, 5.0)
