@@ -34,8 +34,11 @@ def small_disk(tmp_path):
 
 
 def _fill_until_failed(tmp_path, disk):
-    srv = ServerProcess("case2", tmp_path, "--speed", "10", "--sessions-dir", str(disk))
+    # paused until the test listens: on a loaded machine the disk can fill before a late
+    # subscriber is declared, and the one `recording_failed` event would be missed
+    srv = ServerProcess("case2", tmp_path, "--paused", "--speed", "10", "--sessions-dir", str(disk))
     events = Collector(srv.z, srv.key("events"))
+    assert srv.control("resume")["ok"]
     ev = events.wait_for(lambda m: m["kind"] == "recording_failed", timeout=60)
     assert "No space left on device" in ev["data"]["error"]
     st = srv.wait_status()
