@@ -8,9 +8,11 @@ until the first state frame showing it; (2) a bare 100 Hz loop (the same Pacer, 
 the machine's own noise floor (docs/design.md 10: virtual machines stall whole processes), which
 also times a fixed small workload (a 300-iteration Python loop) right after each wake-up and the
 same workload back to back: the wake-up's cost on this machine, the floor under the server's CPU
-per frame. The server's figure is thread CPU from the pacer's return to the frame's end (step,
-commands, publish, record); the process's CPU per frame (every thread, the pacer's spin and
-Zenoh's threads included) is printed beside it. Then the
+per frame; and then a state-sized Zenoh put (the server's publisher, its source info, a
+subscriber) the same two ways: the part of the frame that is Zenoh's. The server's figure is
+thread CPU from the pacer's return to the frame's end (step, commands, publish, record); the
+process's CPU per frame (every thread, the pacer's spin and Zenoh's threads included) is
+printed beside it. Then the
 highest sustained speed factor: the server at `--speed max` for 10 s, under each kernel
 (`--speed-max-only` skips the 1x part; `--kernel` picks the kernel of the 1x part).
 """
@@ -32,9 +34,16 @@ import msgpack
 
 BARE = """
 import json, sys, time
+import zenoh
+from sim_server.bus import SERVER_TX_QUEUE, Sourced, open_session
 from sim_server.server.pacing import Pacer
+z = open_session([sys.argv[3]], [], tx_queue=SERVER_TX_QUEUE)
+pub = Sourced(z.declare_publisher("udoftt/bare/state",
+                                  congestion_control=zenoh.CongestionControl.DROP))
+frame = bytes(330)          # about a state frame's length
+time.sleep(2.0)             # the bench's subscriber joins
 p = Pacer(100.0, 1.0)
-lat, woken, tight = [], [], []
+lat, woken, tight, put_woken, put_tight = [], [], [], [], []
 def work():
     s = 0
     for i in range(300):
@@ -45,13 +54,21 @@ while time.monotonic() < end:
     lat.append(l)
     c0 = time.thread_time()
     work()
-    woken.append(time.thread_time() - c0)
+    c1 = time.thread_time()
+    pub.put(frame)
+    put_woken.append(time.thread_time() - c1)
+    woken.append(c1 - c0)
 for _ in range(len(woken)):
     c0 = time.thread_time()
     work()
-    tight.append(time.thread_time() - c0)
+    c1 = time.thread_time()
+    pub.put(frame)
+    put_tight.append(time.thread_time() - c1)
+    tight.append(c1 - c0)
+z.close()
 json.dump({"lateness_s": lat, "overruns_total": p.overruns_total, "slips": p.slips,
-           "woken_s": woken, "tight_s": tight}, open(sys.argv[2], "w"))
+           "woken_s": woken, "tight_s": tight, "put_woken_s": put_woken,
+           "put_tight_s": put_tight}, open(sys.argv[2], "w"))
 """
 
 
@@ -95,9 +112,12 @@ def realtime(a, tmp):
     from sim_server.bus import client_session
 
     bare_out = os.path.join(tmp, "bare.json")
-    bare = subprocess.Popen([sys.executable, "-c", BARE, str(a.seconds), bare_out])
+    bare_ep = f"tcp/127.0.0.1:{free_port()}"
+    bare = subprocess.Popen([sys.executable, "-c", BARE, str(a.seconds), bare_out, bare_ep])
     proc, ep, dump = serve(a, tmp, ["--speed", "1", "--kernel", a.kernel])
     time.sleep(1.0)
+    bare_z = client_session(bare_ep)        # the bare loop's puts have a subscriber, as the server's
+    bare_z.declare_subscriber("udoftt/bare/state", lambda s: None)
     z = client_session(ep)
     pending = {}
     lat_ms = []
@@ -128,6 +148,7 @@ def realtime(a, tmp):
     proc.wait(30)
     bare.wait(60)
     z.close()
+    bare_z.close()
     srv = json.load(open(dump))
     b = json.load(open(bare_out))
     ms = lambda x: 1e3 * x   # noqa: E731
@@ -147,6 +168,10 @@ def realtime(a, tmp):
     print(f"wake-up floor: a 300-iteration loop costs p50 {1e6 * wk:.1f} us right after the 100 Hz "
           f"wake-up, {1e6 * tt:.1f} us back to back (x{wk / tt:.1f}); load average "
           f"{os.getloadavg()[0]:.2f} (a shared machine inflates both)")
+    pw, pt = pct(b["put_woken_s"], .5), pct(b["put_tight_s"], .5)
+    print(f"put floor: a state-sized Zenoh put with its source info (bus.Sourced, a subscriber "
+          f"on loopback) costs p50 {1e6 * pw:.1f} us of thread CPU right after the wake-up, "
+          f"{1e6 * pt:.1f} us back to back (x{pw / pt:.1f})")
     print(f"command latency ({len(lat_ms)} commands): p50 {pct(lat_ms, .5):.2f} ms "
           f"({pct(lat_ms, .5) / 10:.2f} frames), p99 {pct(lat_ms, .99):.2f} ms ({pct(lat_ms, .99) / 10:.2f} frames)")
 

@@ -196,16 +196,30 @@ def client_session(connect: str | None = None, security=None, wait_s: float = 30
         time.sleep(0.2)
 
 
+SOURCE_INFO_BATCH = 100     # source infos built at a time (a second of state frames at 100 Hz)
+
+
 class Sourced:
     """A publisher whose samples carry its source info (its Zenoh session's id and a sequence
-    number), so that a panel can tell the watched server's frames from another session's
-    (instruments/source.py). What a publisher claims is not proof: docs/panel.md."""
+    number, one more each sample), so that a panel can tell the watched server's frames from
+    another session's (instruments/source.py). What a publisher claims is not proof:
+    docs/panel.md.
+
+    The source infos are built SOURCE_INFO_BATCH at a time, in the put that finds none left:
+    one built alone right after the server loop's 10 ms wait costs 17-18 us of thread CPU
+    (every object cold), taking a built one 12-14 us (clock reads included), and one of a
+    batch under a microsecond (docs/kernel.md, Serving a frame at 100 Hz)."""
 
     def __init__(self, pub):
         import zenoh
 
         self._pub, self._id, self._sn, self._info = pub, pub.id, 0, zenoh.SourceInfo
+        self._infos: list = []          # the next ones, the next at the end
 
     def put(self, data: bytes) -> None:
-        self._sn += 1
-        self._pub.put(data, source_info=self._info(self._id, self._sn))
+        infos = self._infos
+        if not infos:
+            sn, info, gid = self._sn, self._info, self._id
+            infos[:] = [info(gid, n) for n in range(sn + SOURCE_INFO_BATCH, sn, -1)]
+            self._sn = sn + SOURCE_INFO_BATCH
+        self._pub.put(data, source_info=infos.pop())

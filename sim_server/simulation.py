@@ -276,6 +276,9 @@ class Simulation(CommandQueue):
             self._kprm = self._c[prm_at:]
             self._obs = self._w[sf.W_OBS:]
             self._w_tail = sf.W_TAIL
+            # the same floats as Python floats, read and written without a numpy scalar
+            # (served_state, wall_time_slot: per served frame, right after the pacer's wait)
+            self._w_mv = memoryview(self._w)
             self._kargs = (self._w, self._c, self._b)
             self._kone = kernel.entry_point(kernel.compile(served_fn), self._kargs)
             self._to_list = np.ndarray.tolist
@@ -759,7 +762,7 @@ class Simulation(CommandQueue):
         writes the time there before the frame it serves."""
         from sim_server.kernel import served_frame
 
-        return self._w[served_frame.W_WALL:served_frame.W_WALL + 1]
+        return self._w_mv[served_frame.W_WALL:served_frame.W_WALL + 1]
 
     _tail_stale = True
 
@@ -777,7 +780,7 @@ class Simulation(CommandQueue):
             self._kobs(*self._kargs)
             self._obs_ready = True
             self._tail_stale = False
-        x = int(self._w[self._w_tail])
+        x = int(self._w_mv[self._w_tail])
         return self._b_view[:x >> 3].tobytes(), x & 7
 
     def observed_values(self):

@@ -22,11 +22,23 @@ def _consecutive(frames):
 def test_state_stream_at_10x_has_no_gaps(server_factory):
     srv = server_factory("case3", "--speed", "10")
     col = Collector(srv.z, srv.key("state"))
+    # each sample's source info, which the panel checks (instruments/source.py): the server's
+    # session and a sequence number one more each sample (built in batches, bus.Sourced)
+    infos = []
+    srv.z.declare_subscriber(srv.key("state"), lambda s: infos.append(
+        None if s.source_info is None else (str(s.source_info.source_id.zid),
+                                            s.source_info.source_sn)))
     time.sleep(2.5)
     states = [m for m in col.snapshot() if m["run_state"] == "running"]
     frames = [m["frame"] for m in states]
     assert len(frames) > 1000                     # 10x at 100 Hz: ~1,000 frames per second
     assert _consecutive(frames), "gap or reorder in the state stream"
+    from instruments.source import find_server
+    _, server_zid = find_server(srv.z, "t", with_zid=True)
+    seen = list(infos)
+    assert len(seen) > 1000 and None not in seen
+    assert {zid for zid, _ in seen} == {server_zid}
+    assert _consecutive([sn for _, sn in seen]), "a sequence number repeated or skipped"
     assert all(m["every"] == 1 for m in states)
     m = states[-1]
     assert m["v"] == 1 and m["sim_id"] == "t" and m["scenario"] == "case3"

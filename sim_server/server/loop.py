@@ -385,6 +385,10 @@ class Server:
         self._publish_frame(force=True)
         self._process_cpu0 = time.process_time()    # stats_dump: every thread's CPU, the spin too
         last_stats = last_idle_pub = time.monotonic()
+        # bound once: the paced frame's Python runs right after the pacer's wait, when every
+        # object it touches is cold (docs/kernel.md, Serving a frame at 100 Hz)
+        thread_time, wall_time = time.thread_time, time.time
+        pacer, cpu = self.pacer, self._cpu
         try:
             while not self._stop.is_set():
                 self._drain_controls()
@@ -393,19 +397,19 @@ class Server:
                 if self._stepping is not None:
                     self._step_slice()
                 elif self.run_state == "running" and not sim.ended:
-                    due = self.pacer.wait_for_next(self._interrupted)
+                    due = pacer.wait_for_next(self._interrupted)
                     if due is None:             # a control or stop arrived: serve it first
                         continue
                     lateness, slipped = due
-                    c0 = time.thread_time()
+                    c0 = thread_time()
                     stamped = False
-                    if self.pacer.speed is None:        # as fast as possible: in batches
+                    if pacer.speed is None:        # as fast as possible: in batches
                         n = sim.step_frames(self._batch_frames())
                         self._remeasure_every()
                     else:
                         if self._fused:
                             # the frame's wall time, for the tail its served frame writes
-                            self._wall_slot[0] = time.time()
+                            self._wall_slot[0] = wall_time()
                             stamped = True
                         sim.step_frame()
                         n = 1
@@ -414,8 +418,8 @@ class Server:
                         self._drain_commands()
                     self._after_frame(stamped)
                     # CPU per frame: a batch's share per frame it stepped
-                    self._cpu.append((time.thread_time() - c0) / max(1, n))
-                    if self.pacer.speed is not None:
+                    cpu.append((thread_time() - c0) / max(1, n))
+                    if pacer.speed is not None:
                         self._lateness.append(lateness)
                     if slipped:
                         self._emit_event("clock_slip", {"slips": self.pacer.slips,
@@ -555,7 +559,8 @@ class Server:
         if self.stats_dump:
             self._all_lateness += self._lateness
             self._all_cpu += self._cpu
-        self._lateness, self._cpu = [], []
+        self._lateness = []
+        del self._cpu[:]            # emptied in place: serve_forever holds it
         with self._lock:
             clients = len(self._clients)
             c = dict(self.counters)
