@@ -33,7 +33,7 @@ def one(n: int, points: int, timeout_s: float, tmp: str):
     from playwright.sync_api import sync_playwright
 
     from tests.server_harness import free_port
-    from tests.web_viewer import BROWSER_ARGS, chromium
+    from tests.web_viewer import goto_viewer, launch_page
 
     grpc_port, web_port = free_port(), free_port()
     rec = rr.RecordingStream("udoftt_intake", recording_id=f"intake-{n}")
@@ -54,12 +54,9 @@ def one(n: int, points: int, timeout_s: float, tmp: str):
     png = os.path.join(tmp, f"intake-{n}.png")
     first = done = None
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium(), args=BROWSER_ARGS, headless=True)
-        page = browser.new_page(viewport={"width": 1280, "height": 800})
-        page.route("**/*", lambda r: r.continue_() if urllib.parse.urlparse(r.request.url).hostname
-                   in ("127.0.0.1", "localhost") else r.abort())
+        browser, page = launch_page(p, (1280, 800))
         t0 = time.time()
-        page.goto(url + "&renderer=webgl&persist=0", wait_until="domcontentloaded")
+        goto_viewer(page, url, wait_until="domcontentloaded")
         while time.time() - t0 < timeout_s:
             page.screenshot(path=png, timeout=120_000)
             rgb = np.asarray(Image.open(png).convert("RGB")).astype(int)

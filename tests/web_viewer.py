@@ -82,13 +82,28 @@ def web_panel(*panel_args, live: bool = False):
             proc.stdout.close()
 
 
-def open_viewer(p, url: str):
-    """(browser, page) with the viewer's canvas up; requests off loopback are refused."""
+def launch_page(p, viewport=(1600, 1000), init_script: str | None = None):
+    """(browser, page): headless Debian chromium on llvmpipe (BROWSER_ARGS), a page of
+    `viewport` pixels whose requests off loopback are refused (the machine has no network and
+    the tests must not depend on one); `init_script` runs in the page before its own scripts."""
     browser = p.chromium.launch(executable_path=chromium(), args=BROWSER_ARGS, headless=True)
-    page = browser.new_page(viewport={"width": 1600, "height": 1000})
+    page = browser.new_page(viewport={"width": viewport[0], "height": viewport[1]})
+    if init_script:
+        page.add_init_script(init_script)
     page.route("**/*", lambda r: r.continue_() if urllib.parse.urlparse(r.request.url).hostname
                in ("127.0.0.1", "localhost") else r.abort())
-    page.goto(url + "&renderer=webgl&persist=0", wait_until="load")
+    return browser, page
+
+
+def goto_viewer(page, url: str, wait_until: str = "load") -> None:
+    """Open rerun's web viewer at `url` with WebGL (not WebGPU) and nothing persisted."""
+    page.goto(url + "&renderer=webgl&persist=0", wait_until=wait_until)
+
+
+def open_viewer(p, url: str):
+    """(browser, page) with the viewer's canvas up; requests off loopback are refused."""
+    browser, page = launch_page(p)
+    goto_viewer(page, url)
     page.wait_for_selector("#the_canvas_id.visible", timeout=60_000)
     return browser, page
 
@@ -325,15 +340,9 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
             if join == "mid":
                 srv.control("resume")
             with sync_playwright() as p:
-                browser = p.chromium.launch(executable_path=chromium(), args=BROWSER_ARGS,
-                                            headless=True)
-                page = browser.new_page(viewport={"width": viewport[0], "height": viewport[1]})
-                page.add_init_script(PAGE_JS)
-                page.route("**/*", lambda r: r.continue_()
-                           if urllib.parse.urlparse(r.request.url).hostname
-                           in ("127.0.0.1", "localhost") else r.abort())
+                browser, page = launch_page(p, viewport, init_script=PAGE_JS)
                 t_open = time.time()
-                page.goto(url + "&renderer=webgl&persist=0", wait_until="domcontentloaded")
+                goto_viewer(page, url, wait_until="domcontentloaded")
                 out["webgl"] = webgl_renderer(page)
                 # the readout's box: whole-page shots until tesseract finds "sim t"
                 deadline = t_open + first_render_timeout_s
