@@ -87,10 +87,15 @@ def bench_served(sim_seconds: float) -> float:
 
     sc = _case3(sim_seconds)
     srv = Server(sc, None, sim=Simulation(sc, "numba"), record=False, log=lambda *a: None)
-    sim, pack = srv.sim, srv._observe_and_pack
+    sim, pack, wall = srv.sim, srv._observe_and_pack, srv._wall_slot
     t0 = time.perf_counter()
-    while sim.step_frame():
-        pack()
+    # as the paced loop does: the wall time written before the step, so the served frame's
+    # own bytes are taken (unstamped, each frame would be observed a second time: 0.6x)
+    while True:
+        wall[0] = time.time()
+        if not sim.step_frame():
+            break
+        pack(True)
     return sim.step_index / (time.perf_counter() - t0)
 
 
