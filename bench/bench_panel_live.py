@@ -54,7 +54,9 @@ def main() -> None:
     lags = r["lags"]
     print(f"{a.scenario} at {a.speed:g}x, joined at the {a.join}, {a.viewport}, watched "
           f"{watch:.0f} s: {len(r['frames'])} readouts captured ({a.capture}), "
-          f"{len(r['shown'])} with a readable sim t")
+          f"{len(r['shown']) + len(r['misread'])} with a readable sim t, of which "
+          f"{len(r['misread'])} misread (back in time or ahead of the server: "
+          f"web_viewer.split_misreads) {[round(x[2], 1) for x in r['misread']]}")
     print(f"the viewer drew {r.get('viewer_fps', float('nan')):.2f} frames a second, WebGL on "
           f"{r.get('webgl')}")
     first = r["first_render_s"]

@@ -14,11 +14,13 @@ minutes behind. Live, the panel therefore logs:
   entity gets one chunk every two seconds instead of one per render tick (the series are
   about half of the chunks; the readout, which shows the sim time, stays at `display_hz`);
 - the heavy displays (h-V point, map position, 3-D vehicle, ADI, readout) at most
-  `display_hz` times a wall second (default 1), always the newest frame, and always the last
+  `display_hz` times a wall second (default 2), always the newest frame, and always the last
   frame of a run. Each display entity is a chunk of its own: at 5 Hz, with a nine-entity ADI,
   the panel sent about 80 chunks a wall second and rerun's web viewer on a software renderer
-  fell minutes behind; at 1 Hz it sends about 25. At 2 Hz the readout is half as stale, but
-  the worst lag behind the server did not improve (docs/panel.md, "Watching live in a
+  fell minutes behind; at 1 Hz it sends about 25, at 2 Hz about 30. The web viewer draws back
+  to back while a live recording grows, whatever the rate, so the rate sets how old the
+  newest display is: at 2 Hz the live Case II panel was 0.9-1.0 s behind the server (median)
+  and at most 1.4-1.5 s, against 1.3 and 2.1 s at 1 Hz (docs/panel.md, "Watching live in a
   browser").
 
 rerun's batcher (`flush_tick`, see `recording`) then gathers the display rows of a tenth of a
@@ -32,7 +34,7 @@ import numpy as np
 
 SERIES_EVERY_S = 0.1      # sim seconds between series samples (a session's 10 Hz)
 FLUSH_EVERY_S = 2.0       # wall seconds between series batches (one chunk per series entity each)
-DISPLAY_HZ = 1.0          # display updates per wall second (see the docstring)
+DISPLAY_HZ = 2.0          # display updates per wall second (see the docstring)
 BATCH_FLUSH_TICK_S = 0.1  # rerun batcher: wall seconds of rows gathered into one chunk
 
 

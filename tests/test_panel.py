@@ -193,8 +193,9 @@ def test_live_panel_over_zenoh(tmp_path):
 
 # Regression pin, measured on our own output (issue 17): chunks a live panel sends per wall second.
 # With 5 display updates a second and a nine-entity ADI it sent about 80 (case3 at 20x, 14 s) and
-# rerun's web viewer fell minutes behind; at DISPLAY_HZ 1 with a three-entity ADI, measured 25.1.
-LIVE_CHUNKS_PER_S = 30.0
+# rerun's web viewer fell minutes behind; with a three-entity ADI, measured 25.1 at DISPLAY_HZ 1
+# and 29.8-29.9 at DISPLAY_HZ 2 (the pin about a fifth above that, far under the 80).
+LIVE_CHUNKS_PER_S = 36.0
 
 
 def live_chunks_per_s(timed, series_entities, wall_s: float) -> float:

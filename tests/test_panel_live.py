@@ -32,17 +32,20 @@ RRD_MB = 10.0
 def _check(r, speed):
     lags = r["lags"]
     summary = (f"first render {r['first_render_s']}, {len(r['frames'])} frames captured, "
-               f"{len(r['shown'])} readouts, viewer {r.get('viewer_fps', float('nan')):.2f} "
+               f"{len(r['shown'])} readouts ({len(r['misread'])} misread), viewer "
+               f"{r.get('viewer_fps', float('nan')):.2f} "
                f"frames/s, load {r['load_before']} -> {r.get('load_after')}, WebGL on {r.get('webgl')}")
     assert r["readout_box"] is not None, "the readout never appeared: " + summary
     assert r["first_render_s"] is not None and r["first_render_s"] <= FIRST_RENDER_S, summary
     assert len(lags) >= 10, summary
+    # readings no page can show (back in time, or ahead of the server): OCR's, dropped and
+    # counted (web_viewer.split_misreads); more than one in a hundred is not a misread
+    assert len(r["misread"]) <= max(1, len(r["shown"]) // 100), (r["misread"], summary)
     wall = [lag[4] for lag in lags]
     sim = [lag[3] for lag in lags]
     print(f"{summary}; lag wall median {statistics.median(wall):.2f} s, max {max(wall):.2f} s "
           f"(from the request stamps: max {max(lag[5] for lag in lags):.2f} s); "
           f"sim median {statistics.median(sim):.2f} s, max {max(sim):.2f} s at {speed}x")
-    assert min(sim) > -0.5 * speed, lags          # never ahead of the server (an OCR misread)
     assert max(wall) <= LAG_WALL_S, [(round(w, 1), s, round(t, 1)) for w, s, t, *_ in lags]
     stats = web_viewer.rrd_stats(r["rrd"])
     assert "unoptimized" not in stats, stats[-800:]

@@ -5,6 +5,7 @@ tesseract."""
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import re
 import shutil
@@ -384,6 +385,7 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
     running = [(w, t) for w, t in clock.samples]
     t_end = max(t for _w, t in running)
     t_start = min(t for _w, t in running if t > 0.0) if any(t > 0.0 for _w, t in running) else 0.0
+    shown, out["misread"] = split_misreads(shown, clock, speed)
     # while the server flies (before it starts and after its end the page and the server agree)
     out["lags"] = [(w1, s, clock.sim_at(w1), clock.sim_at(w1) - s, w1 - clock.wall_at(s),
                     w0 - clock.wall_at(s))
@@ -391,6 +393,23 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
                    if t_start <= clock.sim_at(w0) and clock.sim_at(w1) < t_end - 1e-6]
     out["shown"] = shown
     return out
+
+
+def split_misreads(shown, clock, speed: float):
+    """(readings kept, readings that cannot be what the page showed): the viewer follows the
+    newest data and the flight only goes forward, so the readout's sim time never goes back
+    and is never ahead of the server (by more than half a wall second, the status polling's
+    own uncertainty). A reading that does either is tesseract's: seen over whole flights, a
+    thousands digit read one lower (2,0xx as 1,0xx: 1,005 s of sim time "behind"). The
+    callers count them (the tests allow one in a hundred)."""
+    kept, misread, last = [], [], -math.inf
+    for w0, w1, s in shown:
+        if s > clock.sim_at(w1) + 0.5 * speed or s < last - 0.05:
+            misread.append((w0, w1, s))
+        else:
+            kept.append((w0, w1, s))
+            last = s
+    return kept, misread
 
 
 def rrd_stats(rrd: str) -> str:
