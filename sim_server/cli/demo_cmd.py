@@ -54,11 +54,41 @@ def _udoftt(*args):
     return [sys.executable, "-m", "sim_server", *args]
 
 
-def _wait_status(ep: str, sim_id: str, proc, timeout: float = 30.0) -> None:
-    from sim_server.bus import client_session
+# A server's first start on a machine (or after an upgrade) compiles its kernels before it
+# listens: 13 s on the lightly loaded 2-core VM, about a minute when it is shared
+# (docs/kernel.md, The on-disk cache). The demo waits for its own server as long as that process
+# lives, up to FIRST_START_S, and says why after SAY_WAITING_S.
+FIRST_START_S = 300.0
+SAY_WAITING_S = 5.0
+
+
+def _connect_own_server(ep: str, proc, timeout: float, say=print, try_s: float = 2.0):
+    """A client session on the demo's own server, tried every `try_s` while its process lives."""
+    from sim_server.bus import BusError, client_session
     from sim_server.cli.errors import UserError
 
-    z = client_session(ep)
+    t0 = time.monotonic()
+    said = False
+    while True:
+        if proc.poll() is not None:
+            raise UserError("demo: the server exited at start (see its message above)", 3)
+        try:
+            return client_session(ep, wait_s=try_s)
+        except BusError as e:
+            waited = time.monotonic() - t0
+            if e.code == 2 or waited >= timeout:
+                raise UserError(f"demo: the server did not come up within {waited:.0f} s: {e}",
+                                e.code) from None
+            if not said and waited >= SAY_WAITING_S:
+                say("demo: waiting for the server: its first start compiles the kernels "
+                    "(about a minute on a small machine; later starts take a second or two)")
+                said = True
+
+
+def _wait_status(ep: str, sim_id: str, proc, timeout: float = FIRST_START_S) -> None:
+    from sim_server.cli.errors import UserError
+
+    z = _connect_own_server(ep, proc, timeout)
     try:
         end = time.monotonic() + timeout
         while time.monotonic() < end:
