@@ -87,15 +87,12 @@ def bench_served(sim_seconds: float) -> float:
 
     sc = _case3(sim_seconds)
     srv = Server(sc, None, sim=Simulation(sc, "numba"), record=False, log=lambda *a: None)
-    sim, pack, wall = srv.sim, srv._observe_and_pack, srv._wall_slot
+    sim, step, pack = srv.sim, srv._step_paced_frame, srv._observe_and_pack
     t0 = time.perf_counter()
-    # as the paced loop does: the wall time written before the step, so the served frame's
-    # own bytes are taken (unstamped, each frame would be observed a second time: 0.6x)
-    while True:
-        wall[0] = time.time()
-        if not sim.step_frame():
-            break
-        pack(True)
+    # the paced loop's frame (Server._step_paced_frame): stamped before the step, so the served
+    # frame's own bytes are taken (unstamped, each frame would be observed a second time: 0.6x)
+    while not sim.ended:
+        pack(step())
     return sim.step_index / (time.perf_counter() - t0)
 
 

@@ -26,6 +26,8 @@ from pathlib import Path
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, REPO)
 
+from bench.bench_panel_cpu import cpu_s  # noqa: E402
+
 # the page's own clock for each frame it is given (the bench reads them after each window)
 FRAME_STAMPS_JS = """() => { window.__stamps = [];
   const f = (t) => { window.__stamps.push(t); requestAnimationFrame(f); };
@@ -35,17 +37,14 @@ FRAME_STAMPS_JS = """() => { window.__stamps = [];
 def chromium_cpu_s(kind: bytes) -> float:
     """User + system CPU seconds of every chromium process of `--type=kind` on the machine
     (gpu-process: WebGL rasterized; renderer: the page, the viewer's wasm)."""
-    total, tck = 0.0, os.sysconf("SC_CLK_TCK")
+    total = 0.0
     for pid in filter(str.isdigit, os.listdir("/proc")):
         try:
             with open(f"/proc/{pid}/cmdline", "rb") as f:
                 cmd = f.read()
-            if b"chromium" not in cmd or b"--type=" + kind not in cmd:
-                continue
-            with open(f"/proc/{pid}/stat") as f:
-                fields = f.read().rsplit(")", 1)[1].split()
-            total += (int(fields[11]) + int(fields[12])) / tck
-        except OSError:
+            if b"chromium" in cmd and b"--type=" + kind in cmd:
+                total += cpu_s(int(pid))
+        except OSError:         # the process ended meanwhile
             continue
     return total
 

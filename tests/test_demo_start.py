@@ -23,9 +23,8 @@ def test_the_demo_waits_for_a_server_that_listens_late_and_says_why():
     said = []
     try:
         t0 = time.monotonic()
-        z = demo_cmd._connect_own_server(ep, proc, timeout=120.0, say=said.append, try_s=1.0)
+        demo_cmd._wait_status(ep, "late", proc, timeout=120.0, say=said.append, try_s=1.0)
         waited = time.monotonic() - t0
-        z.close()
     finally:
         proc.terminate()
         proc.wait(20)
@@ -37,6 +36,6 @@ def test_the_demo_stops_waiting_when_its_server_exits():
     proc = subprocess.Popen([sys.executable, "-c", "import sys; sys.exit(3)"])
     proc.wait(20)
     with pytest.raises(UserError) as e:
-        demo_cmd._connect_own_server(f"tcp/127.0.0.1:{free_port()}", proc, timeout=120.0,
-                                     say=lambda _m: None, try_s=0.5)
+        demo_cmd._wait_status(f"tcp/127.0.0.1:{free_port()}", "gone", proc, timeout=120.0,
+                              say=lambda _m: None, try_s=0.5)
     assert e.value.code == 3 and "exited at start" in str(e.value)

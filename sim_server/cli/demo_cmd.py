@@ -62,44 +62,42 @@ FIRST_START_S = 300.0
 SAY_WAITING_S = 5.0
 
 
-def _connect_own_server(ep: str, proc, timeout: float, say=print, try_s: float = 2.0):
-    """A client session on the demo's own server, tried every `try_s` while its process lives."""
+def _wait_status(ep: str, sim_id: str, proc, timeout: float = FIRST_START_S, say=print,
+                 try_s: float = 2.0) -> None:
+    """Until the demo's own server answers a status request: a client session tried every
+    `try_s` while the server's process lives, `timeout` seconds in all."""
     from sim_server.bus import BusError, client_session
     from sim_server.cli.errors import UserError
 
     t0 = time.monotonic()
     said = False
-    while True:
-        if proc.poll() is not None:
-            raise UserError("demo: the server exited at start (see its message above)", 3)
-        try:
-            return client_session(ep, wait_s=try_s)
-        except BusError as e:
-            waited = time.monotonic() - t0
-            if e.code == 2 or waited >= timeout:
-                raise UserError(f"demo: the server did not come up within {waited:.0f} s: {e}",
-                                e.code) from None
-            if not said and waited >= SAY_WAITING_S:
-                say("demo: waiting for the server: its first start compiles the kernels "
-                    "(about a minute on a small machine; later starts take a second or two)")
-                said = True
-
-
-def _wait_status(ep: str, sim_id: str, proc, timeout: float = FIRST_START_S) -> None:
-    from sim_server.cli.errors import UserError
-
-    z = _connect_own_server(ep, proc, timeout)
+    z = None
     try:
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
+        while True:
             if proc.poll() is not None:
                 raise UserError("demo: the server exited at start (see its message above)", 3)
+            waited = time.monotonic() - t0
+            if z is None:
+                try:
+                    z = client_session(ep, wait_s=try_s)
+                except BusError as e:
+                    waited = time.monotonic() - t0
+                    if e.code == 2 or waited >= timeout:
+                        raise UserError(f"demo: the server did not come up within {waited:.0f} s: "
+                                        f"{e}", e.code) from None
+                    if not said and waited >= SAY_WAITING_S:
+                        say("demo: waiting for the server: its first start compiles the kernels "
+                            "(about a minute on a small machine; later starts take a second or two)")
+                        said = True
+                continue
             if list(z.get(schema.key(sim_id, "status"), timeout=1.0)):
                 return
+            if waited >= timeout:
+                raise UserError(f"demo: the server did not answer within {waited:.0f} s", 3)
             time.sleep(0.2)
-        raise UserError("demo: the server did not come up", 3)
     finally:
-        z.close()
+        if z is not None:
+            z.close()
 
 
 def run(args) -> int:

@@ -387,7 +387,7 @@ class Server:
         last_stats = last_idle_pub = time.monotonic()
         # bound once: the paced frame's Python runs right after the pacer's wait, when every
         # object it touches is cold (docs/kernel.md, Serving a frame at 100 Hz)
-        thread_time, wall_time = time.thread_time, time.time
+        thread_time = time.thread_time
         pacer, cpu = self.pacer, self._cpu
         try:
             while not self._stop.is_set():
@@ -407,11 +407,7 @@ class Server:
                         n = sim.step_frames(self._batch_frames())
                         self._remeasure_every()
                     else:
-                        if self._fused:
-                            # the frame's wall time, for the tail its served frame writes
-                            self._wall_slot[0] = wall_time()
-                            stamped = True
-                        sim.step_frame()
+                        stamped = self._step_paced_frame()
                         n = 1
                     self._frames_stepped += n
                     if self._cmds:
@@ -468,6 +464,16 @@ class Server:
 
     def _state_extra(self) -> dict:
         return {"run_state": self.run_state, "speed": self._speed_value(), "every": self.every}
+
+    def _step_paced_frame(self) -> bool:
+        """One frame at a pace. Under the compiled served frame its wall time is written
+        first, for the tail the frame's own bytes carry; returns whether it was (`stamped`,
+        for _after_frame and _observe_and_pack)."""
+        stamped = self._fused
+        if stamped:
+            self._wall_slot[0] = time.time()
+        self.sim.step_frame()
+        return stamped
 
     def _after_frame(self, stamped: bool = False) -> None:
         """Observe once, encode once: a frame that is published or recorded (or both) gets
