@@ -1,12 +1,14 @@
 """The live panel's CPU: percent of one core over a live flight (docs/panel.md, Performance).
 
     python bench/bench_panel_cpu.py [--seconds 30] [--warmup 10] [--whole-flight]
-                                    [--only 100hz|5x] [--compare-with ../other-checkout]
+                                    [--only 100hz|5x] [--input case3|boost01]
+                                    [--compare-with ../other-checkout]
 
 Two runs, each a real `udoftt serve` on a free loopback port and `udoftt panel --connect ...
 --save F.rrd` on it (the recording a user would keep):
 
-1. 100 Hz input: `serve case3 --speed 1` (every 0.01 s frame published, 100 a second);
+1. 100 Hz input: `serve case3 --speed 1` (every 0.01 s frame published, 100 a second), or
+   with `--input boost01` the boost panel on Martinsen's trajectory 1 at 1x;
 2. a live flight at 5x: `serve case2 --speed 5` (500 frames a wall second); with
    `--whole-flight` the rest of the flight after the warm-up (`--exit-at-end` on both sides,
    about ten minutes on a quiet machine), else `--seconds` of it.
@@ -177,6 +179,8 @@ def main() -> int:
     ap.add_argument("--whole-flight", action="store_true",
                     help="the 5x run watches the whole Case II flight")
     ap.add_argument("--only", choices=("100hz", "5x"))
+    ap.add_argument("--input", choices=("case3", "boost01"), default="case3",
+                    help="the 100 Hz run's scenario (the glider panel, or the boost panel)")
     ap.add_argument("--compare-with", metavar="TREE",
                     help="also run another checkout's panel (e.g. main) right after, for a "
                          "same-session ratio")
@@ -185,8 +189,8 @@ def main() -> int:
     pct = {}
     if a.only != "5x":
         for tree in trees:
-            r = run("case3", "1", a.seconds, a.warmup, False, tree)
-            report(f"100 Hz input (serve case3 --speed 1), {tree}", r)
+            r = run(a.input, "1", a.seconds, a.warmup, False, tree)
+            report(f"100 Hz input (serve {a.input} --speed 1), {tree}", r)
             heard = r["counts"] is not None and int(r["counts"][0]) > 0
             pct[tree] = r["panel_pct"] + r["predictor_pct"] if heard else math.nan
         print(f"  goal <= 10 % of a core: {'OK' if pct[REPO] <= 10.0 else 'MISSED'}")

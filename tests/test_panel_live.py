@@ -52,12 +52,22 @@ def _check(r, speed):
     assert os.path.getsize(r["rrd"]) <= RRD_MB * 1e6, os.path.getsize(r["rrd"])
 
 
+def _flew_to_the_end(r, speed):
+    """The watch covered the whole flight: the server ended it and exited by itself
+    (--exit-at-end), and the page was read into its last seconds (a reading a wall second,
+    each up to LAG_WALL_S behind: the last one shows at most 4 wall seconds before the end)."""
+    assert r["server_exit"] == 0, r["server_exit"]
+    last_shown = max(lag[1] for lag in r["lags"])
+    assert last_shown >= r["t_end"] - 4.0 * speed, (last_shown, r["t_end"])
+
+
 def test_case2_live_at_5x_in_the_web_viewer(tmp_path):
-    """Case II at 5x, watched for its first 120 wall seconds (600 s of sim time: the entry,
-    the first altitude minimum and maximum, the footprint refreshed; bench/bench_panel_live.py
-    watches the whole flight)."""
-    r = web_viewer.watch_live("case2", 5.0, 120.0, tmp_path, sim_id="c2live", every_s=1.0)
+    """Case II at 5x, the whole flight (3,061 s of sim time, about 612 wall seconds, to its
+    end; the footprint predicted anew every 3 wall seconds all the way)."""
+    r = web_viewer.watch_live("case2", 5.0, 640.0, tmp_path, sim_id="c2live", every_s=1.0,
+                              server_args=("--exit-at-end",))
     _check(r, 5.0)
+    _flew_to_the_end(r, 5.0)
 
 
 def test_boost01_live_at_5x_in_the_web_viewer(tmp_path):
@@ -65,3 +75,4 @@ def test_boost01_live_at_5x_in_the_web_viewer(tmp_path):
     r = web_viewer.watch_live("boost01", 5.0, 65.0, tmp_path, sim_id="b1live", every_s=1.0,
                               server_args=("--exit-at-end",))
     _check(r, 5.0)
+    _flew_to_the_end(r, 5.0)

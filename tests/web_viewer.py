@@ -4,6 +4,7 @@ the CPU by Mesa's llvmpipe), pixel counts of a view's colours and OCR of the tit
 tesseract."""
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import math
 import os
@@ -173,14 +174,14 @@ class SimClock:
         return float(np.interp(sim_t, t[i0:], w[i0:]))
 
 
-def _tesseract_sim_t(img, psm: str, work_dir) -> float | None:
+def _tesseract_sim_t(img, psm: str, out: str) -> float | None:
     from PIL import Image
 
     img = img.resize((img.width * 3, img.height * 3), Image.LANCZOS)
-    out = os.path.join(str(work_dir), "readout.png")
     img.save(out)
+    # one thread each: watch_live reads its frames two at a time
     text = subprocess.run(["tesseract", out, "-", "--psm", psm], capture_output=True, text=True,
-                          timeout=120).stdout
+                          timeout=120, env={**os.environ, "OMP_THREAD_LIMIT": "1"}).stdout
     m = SIM_T.search(text.replace("\n", " "))
     return float(m.group(1).replace(",", "")) if m else None
 
@@ -202,8 +203,9 @@ def readout_sim_t(png: str, box, work_dir) -> float | None:
         img = img.crop(box)
     line = img.crop((READOUT_LINE[0], READOUT_LINE[1], min(READOUT_LINE[2], img.width),
                      min(READOUT_LINE[3], img.height)))
-    t = _tesseract_sim_t(line, "7", work_dir)
-    return t if t is not None else _tesseract_sim_t(img, "6", work_dir)
+    out = os.path.join(str(work_dir), os.path.basename(png) + ".readout.png")
+    t = _tesseract_sim_t(line, "7", out)
+    return t if t is not None else _tesseract_sim_t(img, "6", out)
 
 
 def find_readout_box(png: str, work_dir, pad=(12, 8, 360, 40)):
@@ -321,7 +323,9 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
     waiting for a frame). The images are read after the watch. Returns a dict: first_render_s,
     lags [(wall drawn (page) or returned (screenshot), shown sim t, server sim t then, lag in
     sim s, lag in wall s, lag in wall s from the request)] while the server flies, shown,
-    frames, viewer_fps, webgl (the renderer), the .rrd path and the load average."""
+    frames, viewer_fps, webgl (the renderer), the .rrd path, the load average, the server's
+    last sim time (t_end) and its exit code at the watch's end (server_exit, None if it still
+    ran)."""
     from playwright.sync_api import sync_playwright
 
     from tests.server_harness import ServerProcess
@@ -374,17 +378,18 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
     finally:
         if clock is not None:
             clock.stop()
+        out["server_exit"] = srv.proc.poll()    # 0: it flew to the end (--exit-at-end)
         srv.stop()
     out["t_open"], out["frames"], out["readout_box"] = t_open, frames, box
     out["first_render_s"] = first
-    shown = []
-    for t_req, t_ret, png in frames:
-        s = readout_sim_t(png, None, tmp_path)
-        if s is not None:
-            shown.append((t_req, t_ret, s))
+    # read after the watch, when the machine is free again: as many at a time as it has cores
+    with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        read = list(pool.map(lambda f: readout_sim_t(f[2], None, tmp_path), frames))
+    shown = [(t_req, t_ret, s) for (t_req, t_ret, _png), s in zip(frames, read) if s is not None]
     running = [(w, t) for w, t in clock.samples]
     t_end = max(t for _w, t in running)
     t_start = min(t for _w, t in running if t > 0.0) if any(t > 0.0 for _w, t in running) else 0.0
+    out["t_end"] = t_end
     shown, out["misread"] = split_misreads(shown, clock, speed)
     # while the server flies (before it starts and after its end the page and the server agree)
     out["lags"] = [(w1, s, clock.sim_at(w1), clock.sim_at(w1) - s, w1 - clock.wall_at(s),
