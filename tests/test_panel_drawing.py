@@ -1,5 +1,6 @@
 """What the panel draws, without a viewer: the shaded corridor, the ADI's ball, the offline
-map's coastlines and degree labels, the clock-slip summary (issue 17's readability items)."""
+map's coastlines and degree labels, the clock-slip summary, and a session full of clock slips
+made into a .rrd by the panel (issue 17's readability items)."""
 from __future__ import annotations
 
 import math
@@ -8,6 +9,7 @@ import os
 import numpy as np
 
 from instruments import attitude, corridor, geo, views
+from instruments import blueprint as bp
 from instruments.models import FlightModel
 from sim_server.scenario.loader import load_scenario
 
@@ -86,3 +88,49 @@ def test_demo_closing_lines_say_how_to_look_at_the_recording_headless():
     assert "rerun --web-viewer --bind 127.0.0.1 --web-viewer-port 9090 demo/case3.rrd" in text
     assert "ssh -L 9090:127.0.0.1:9090" in text
     assert "udoftt panel --session demo/sessions/x.msgpack --web" in text
+
+
+def test_a_session_full_of_clock_slips_shows_its_flight_events_and_one_summary(tmp_path):
+    """The panel end to end (`udoftt panel --session ... --save`, the file read back with
+    RrdReader): a recording whose server slipped its clock a hundred times (as on a loaded
+    machine) lists only the flight events in the events view, and the readout sums the slips
+    up. The golden Case III recording's first 150 s (the start, the speed, the heating limit)
+    with clock_slip events written between its frames, as a server writes them."""
+    import msgpack
+    from rerun.chunk import RrdReader
+
+    from tests.conftest import udoftt
+
+    with open("tests/sessions/case3_scripted.msgpack", "rb") as f:
+        recs = [r for r in msgpack.Unpacker(f, raw=False, strict_map_key=False)
+                if r["type"] == "header" or r.get("t_s", 0.0) <= 150.0 and r["type"] != "trailer"]
+    flight_events = [r for r in recs if r["type"] == "event"]
+    assert "limit_heating" in {e["kind"] for e in flight_events}
+    states = [i for i, r in enumerate(recs) if r["type"] == "state"]
+    slips = 100
+    for k, i in enumerate(reversed(states[1::len(states) // slips][:slips])):
+        s = recs[i]
+        n = slips - k
+        recs.insert(i + 1, {"type": "event", "server": True, "v": 1, "kind": "clock_slip",
+                            "epoch": 0, "frame": s["frame"], "t_s": s["t_s"],
+                            "data": {"slips": n, "lateness_s": 0.75 if n == 40 else 0.05}})
+    session, rrd = tmp_path / "slipped.msgpack", tmp_path / "slipped.rrd"
+    with open(session, "wb") as f:
+        for r in recs:
+            f.write(msgpack.packb(r, use_bin_type=True))
+    r = udoftt("panel", "--session", str(session), "--save", str(rrd), "--predict-every", "100")
+    assert r.returncode == 0, r.stdout + r.stderr
+    logged, readouts = [], []
+    for ch in RrdReader(str(rrd)).stream():
+        e = ch.entity_path.lstrip("/")
+        if e in (bp.EVENTS, bp.READOUT) and not ch.is_static:
+            rb = ch.to_record_batch()
+            col = "TextLog:text" if e == bp.EVENTS else "TextDocument:text"
+            texts = [t[0] for t in rb.column(col).to_pylist()]
+            times = rb.column(bp.TIMELINE).cast("int64").to_pylist()
+            (logged if e == bp.EVENTS else readouts).extend(zip(times, texts))
+    assert len(logged) == len(flight_events), [t for _t, t in logged]
+    assert not any("slip" in t.lower() for _t, t in logged), logged
+    assert any("heating" in t.lower() for _t, t in logged), logged
+    last = max(readouts)[1]
+    assert "100 slips, worst 0.75 s late" in last and "--speed" in last, last
