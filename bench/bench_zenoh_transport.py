@@ -28,6 +28,8 @@ import time
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, REPO)
 
+from bench.bench_realtime import free_port  # noqa: E402
+
 KEY = "udoftt/bench/state"
 LOWLATENCY = (("transport/unicast/lowlatency", "true"), ("transport/unicast/qos/enabled", "false"))
 
@@ -47,13 +49,6 @@ time.sleep(float(sys.argv[4]))
 print(got[0], flush=True)
 os._exit(0)     # at once: the count is out, and closing the session at exit can stall
 """.format(lowlatency=LOWLATENCY, key=KEY)
-
-
-def free_port() -> int:
-    import socket
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def run(lowlatency: bool, seconds: float) -> dict:
