@@ -310,7 +310,8 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
 
     join "start": the page is opened while the server waits paused at t 0 (a user opening the
     panel, then starting the flight); once the readout shows (first_render_s: from opening the
-    page), the server is resumed, so the whole flight is watched. join "mid": the server is
+    page to the return of the first whole-page screenshot that shows it, not counting
+    tesseract's reading of it), the server is resumed, so the whole flight is watched. join "mid": the server is
     resumed first and the page opened while the flight is under way (the viewer then takes in
     the history first).
 
@@ -356,10 +357,11 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
                     t0 = time.time()
                     path = os.path.join(str(tmp_path), f"{scenario}-page-{n:03d}.png")
                     page.screenshot(path=path, timeout=120_000)
+                    t_shot = time.time()      # the page showed this by now; tesseract's time is ours
                     n += 1
                     found = find_readout_box(path, tmp_path)
                     if found is not None and readout_sim_t(path, found, tmp_path) is not None:
-                        box, first = found, time.time() - t_open
+                        box, first = found, t_shot - t_open
                         break
                     page.wait_for_timeout(max(0.0, 2.0 - (time.time() - t0)) * 1000.0)
                 if box is not None:
