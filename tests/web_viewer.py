@@ -311,9 +311,9 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
     join "start": the page is opened while the server waits paused at t 0 (a user opening the
     panel, then starting the flight); once the readout shows (first_render_s: from opening the
     page to the return of the first whole-page screenshot that shows it, not counting
-    tesseract's reading of it), the server is resumed, so the whole flight is watched. join "mid": the server is
-    resumed first and the page opened while the flight is under way (the viewer then takes in
-    the history first).
+    tesseract's reading of it), the server is resumed, so the whole flight is watched. join
+    "mid": the server is resumed first and the page opened while the flight is under way (the
+    viewer then takes in the history first).
 
     The readout's box is found by tesseract on whole-page screenshots. Then, capture "page"
     (default): the page copies that box out of the next frame the viewer draws and stamps when
@@ -357,7 +357,7 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
                     t0 = time.time()
                     path = os.path.join(str(tmp_path), f"{scenario}-page-{n:03d}.png")
                     page.screenshot(path=path, timeout=120_000)
-                    t_shot = time.time()      # the page showed this by now; tesseract's time is ours
+                    t_shot = time.time()   # the page showed this by now; tesseract's time is ours
                     n += 1
                     found = find_readout_box(path, tmp_path)
                     if found is not None and readout_sim_t(path, found, tmp_path) is not None:
