@@ -19,8 +19,10 @@ What is asserted of the lag: the median reading within 2 s, not every reading. O
 whole Case II flight at cd21303 (2.04 s) and for boost01 at ff61092 (2.64 s, median 1.32 s),
 each run otherwise passing. A check that fails one CI run in four or five is not one to keep,
 so the worst reading is printed here and is bench/bench_panel_live.py's to measure; issue 17
-stays open on it (docs/panel.md). The median (0.8-1.3 s in every run so far) still fails a
-viewer that falls behind, as this one did by 100-180 s before issue 17.
+stays open on it (docs/panel.md). The median still fails a viewer that falls behind, as
+this one did by 100-180 s before issue 17, and as boost01 did once in CI at 8d6c54b (the lag
+growing through the flight from 1.6 to 10.5 s, median 8.28 s; run alone the medians are
+0.9-1.3 s).
 """
 from __future__ import annotations
 
