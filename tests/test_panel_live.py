@@ -22,7 +22,9 @@ so the worst reading is printed here and is bench/bench_panel_live.py's to measu
 stays open on it (docs/panel.md). The median still fails a viewer that falls behind, as
 this one did by 100-180 s before issue 17, and as boost01 did once in CI at 8d6c54b (the lag
 growing through the flight from 1.6 to 10.5 s, median 8.28 s; run alone the medians are
-0.9-1.3 s).
+0.9-1.3 s). Each reading's lag is split into the panel's part and the viewer's
+(web_viewer.lag_split) and printed, so a failure says which fell behind; at least 9 in 10
+readings must be readouts the panel logged (matched by sim time in its saved .rrd).
 """
 from __future__ import annotations
 
@@ -44,8 +46,8 @@ def _check(r, speed):
     lags = r["lags"]
     summary = (f"first render {r['first_render_s']}, {len(r['frames'])} frames captured, "
                f"{len(r['shown'])} readouts ({len(r['misread'])} misread), viewer "
-               f"{r.get('viewer_fps', float('nan')):.2f} "
-               f"frames/s, load {r['load_before']} -> {r.get('load_after')}, WebGL on {r.get('webgl')}")
+               f"{r.get('viewer_fps', float('nan')):.2f} frames/s, load {r['load_before']} -> "
+               f"{r.get('load_after')}, WebGL on {r.get('webgl')}")
     assert r["readout_box"] is not None, "the readout never appeared: " + summary
     assert r["first_render_s"] is not None and r["first_render_s"] <= FIRST_RENDER_S, summary
     assert len(lags) >= 10, summary
@@ -55,13 +57,16 @@ def _check(r, speed):
     wall = [lag[4] for lag in lags]
     sim = [lag[3] for lag in lags]
     over = [round(w, 2) for w in wall if w > LAG_WALL_S]
+    summary += "; " + web_viewer.split_summary(r["split"])
+    # what the page showed is what the panel logged: each reading is one of its readouts
+    assert len(r["split"]) >= 0.9 * len(lags), summary
     print(f"{summary}; lag wall median {statistics.median(wall):.2f} s, 90th percentile "
           f"{sorted(wall)[int(0.9 * len(wall))]:.2f} s, max {max(wall):.2f} s, "
           f"{len(over)} of {len(wall)} over {LAG_WALL_S} s {over} (from the request stamps: max "
           f"{max(lag[5] for lag in lags):.2f} s); sim median {statistics.median(sim):.2f} s, "
           f"max {max(sim):.2f} s at {speed}x")
-    assert statistics.median(wall) <= LAG_WALL_S, [(round(w, 1), s, round(t, 1))
-                                                   for w, s, t, *_ in lags]
+    assert statistics.median(wall) <= LAG_WALL_S, (summary, [(round(w, 1), s, round(t, 1))
+                                                             for w, s, t, *_ in lags])
     stats = web_viewer.rrd_stats(r["rrd"])
     assert "unoptimized" not in stats, stats[-800:]
     assert os.path.getsize(r["rrd"]) <= RRD_MB * 1e6, os.path.getsize(r["rrd"])

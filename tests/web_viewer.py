@@ -10,6 +10,7 @@ import math
 import os
 import re
 import shutil
+import statistics
 import subprocess
 import sys
 import time
@@ -326,7 +327,8 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
     sim s, lag in wall s, lag in wall s from the request)] while the server flies, shown,
     frames, viewer_fps, webgl (the renderer), the .rrd path, the load average, the server's
     last sim time (t_end) and its exit code at the watch's end (server_exit, None if it still
-    ran)."""
+    ran), and each reading's lag split into the panel's part and the viewer's (split,
+    lag_split)."""
     from playwright.sync_api import sync_playwright
 
     from tests.server_harness import ServerProcess
@@ -399,7 +401,58 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
                    for w0, w1, s in shown
                    if t_start <= clock.sim_at(w0) and clock.sim_at(w1) < t_end - 1e-6]
     out["shown"] = shown
+    out["split"] = lag_split(rrd, clock, out["lags"]) if os.path.exists(rrd) else []
     return out
+
+
+def readout_rows(rrd: str) -> list[tuple[float, float]]:
+    """(sim time s, wall time s it was logged at) of every readout the panel logged, from its
+    saved .rrd: rerun stamps each row with the logging process's clock (`log_time`), the
+    same clock as time.time() here."""
+    from rerun.chunk import RrdReader
+
+    from instruments import blueprint as bp
+    rows = []
+    for chunk in RrdReader(rrd).stream():
+        if chunk.entity_path.lstrip("/") != bp.READOUT or chunk.is_static:
+            continue
+        rb = chunk.to_record_batch()
+        rows += [(t / 1e9, w / 1e9) for t, w in
+                 zip(rb.column(bp.TIMELINE).cast("int64").to_pylist(),
+                     rb.column("log_time").cast("int64").to_pylist())]
+    return sorted(rows)
+
+
+def lag_split(rrd: str, clock, lags) -> list[tuple[float, float]]:
+    """Each reading's lag in two parts, wall seconds: (panel, viewer). The panel's part runs
+    from the server reaching the readout's sim time to the panel logging that readout (Zenoh
+    and the panel's render tick); the viewer's from the logging to the page drawing it (the
+    readout's own age until the next display replaces it included: up to half a wall second
+    at 2 Hz). The readout is matched by its sim time (shown to 0.1 s, the displays seconds of
+    sim time apart); a reading with no readout within 0.1 s is left out."""
+    rows = readout_rows(rrd)
+    if not rows:
+        return []
+    t_rows = np.array([t for t, _w in rows])
+    out = []
+    for w_drawn, s, *_rest in lags:
+        i = int(np.argmin(np.abs(t_rows - s)))
+        if abs(t_rows[i] - s) <= 0.1 + 1e-9:
+            w_logged = rows[i][1]
+            out.append((w_logged - clock.wall_at(rows[i][0]), w_drawn - w_logged))
+    return out
+
+
+def split_summary(split) -> str:
+    """Where the lag was: the panel's part (the server reaching a sim time to the panel
+    logging its readout) and the viewer's (the logging to the page drawing it, the readout's
+    age included), lag_split; a failure then says which one fell behind."""
+    if not split:
+        return "lag not split (no readout matched in the .rrd)"
+    panel, viewer = [p for p, _v in split], [v for _p, v in split]
+    return (f"of the lag, the panel's part median {statistics.median(panel):.2f} s, max "
+            f"{max(panel):.2f} s, the viewer's median {statistics.median(viewer):.2f} s, max "
+            f"{max(viewer):.2f} s ({len(split)} readings matched)")
 
 
 def split_misreads(shown, clock, speed: float):
