@@ -75,8 +75,8 @@ def _check(r, speed):
 def _flew_to_the_end(r, speed):
     """The watch covered the whole flight: the server ended it and exited by itself
     (--exit-at-end), and the page was read into its last seconds (a reading a wall second,
-    about a second behind, 2.6 s at worst so far: the last one shows at most 4 wall seconds
-    before the end)."""
+    about a second behind while the viewer keeps up: the last one shows at most 4 wall
+    seconds before the end)."""
     assert r["server_exit"] == 0, r["server_exit"]
     last_shown = max(lag[1] for lag in r["lags"])
     assert last_shown >= r["t_end"] - 4.0 * speed, (last_shown, r["t_end"])
