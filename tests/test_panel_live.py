@@ -23,8 +23,10 @@ stays open on it (docs/panel.md). The median still fails a viewer that falls beh
 this one did by 100-180 s before issue 17, and as boost01 did once in CI at 8d6c54b (the lag
 growing through the flight from 1.6 to 10.5 s, median 8.28 s; run alone the medians are
 0.9-1.3 s). Each reading's lag is split into the panel's part and the viewer's
-(web_viewer.lag_split) and printed, so a failure says which fell behind; at least 9 in 10
-readings must be readouts the panel logged (matched by sim time in its saved .rrd).
+(web_viewer.lag_split) and printed with the machine's CPU over the watch (how busy, the
+hypervisor's steal, the processes that used most: web_viewer.cpu_summary), so a failure says
+which fell behind and what else ran; at least 9 in 10 readings must be readouts the panel
+logged (matched by sim time in its saved .rrd).
 """
 from __future__ import annotations
 
@@ -57,7 +59,7 @@ def _check(r, speed):
     wall = [lag[4] for lag in lags]
     sim = [lag[3] for lag in lags]
     over = [round(w, 2) for w in wall if w > LAG_WALL_S]
-    summary += "; " + web_viewer.split_summary(r["split"])
+    summary += "; " + web_viewer.split_summary(r["split"]) + "; " + r.get("cpu", "no CPU read")
     # what the page showed is what the panel logged: each reading is one of its readouts
     assert len(r["split"]) >= 0.9 * len(lags), summary
     print(f"{summary}; lag wall median {statistics.median(wall):.2f} s, 90th percentile "

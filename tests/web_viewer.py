@@ -175,6 +175,65 @@ class SimClock:
         return float(np.interp(sim_t, t[i0:], w[i0:]))
 
 
+def _process_label(pid: str) -> str:
+    """A short name a reader can place: chromium's process type, the udoftt command, else the
+    program's name."""
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as f:
+            argv = [a.decode(errors="replace") for a in f.read().split(b"\0") if a]
+        with open(f"/proc/{pid}/comm") as f:
+            comm = f.read().strip()
+    except OSError:
+        return "?"
+    # chromium's child processes rewrite their command line as one space-separated string
+    kind = re.search(r"(?:^| )--type=(\S+)", " ".join(argv))
+    if kind:
+        return f"{comm} {kind.group(1)}"
+    if "sim_server" in argv:
+        i = argv.index("sim_server")
+        return "udoftt " + " ".join(argv[i + 1:i + 3])
+    if "pytest" in " ".join(argv[:3]):
+        return "pytest"
+    return comm
+
+
+def cpu_snapshot():
+    """(wall time, /proc/stat's cpu counters, {pid: (label, user + system ticks)}): two of
+    them bound a watch's CPU (cpu_summary). Labelled now: a child that has exited by the
+    second snapshot and not yet been waited for keeps its ticks but not its command line."""
+    with open("/proc/stat") as f:
+        total = [int(v) for v in f.readline().split()[1:]]
+    procs = {}
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        procs[pid] = (_process_label(pid), int(fields[11]) + int(fields[12]))  # utime, stime
+    return time.time(), total, procs
+
+
+def cpu_summary(before, after, top: int = 6) -> str:
+    """The machine's CPU between two cpu_snapshot()s: how busy its cores were, the share the
+    hypervisor gave to other guests (steal), and the processes that used the most, in
+    cores. On a fall-behind this says whether the browser had the machine to itself."""
+    (w0, c0, p0), (w1, c1, p1) = before, after
+    d = [b - a for a, b in zip(c0, c1)]
+    ticks = sum(d[:8]) or 1                       # user nice system idle iowait irq softirq steal
+    busy = 1.0 - (d[3] + d[4]) / ticks
+    steal = d[7] / ticks
+    hz = os.sysconf("SC_CLK_TCK")
+    wall = max(w1 - w0, 1e-9)
+    used = sorted(((t - p0.get(pid, (label, 0))[1], p0.get(pid, (label, 0))[0])
+                   for pid, (label, t) in p1.items()), reverse=True)[:top]
+    names = ", ".join(f"{label} {dt / hz / wall:.2f}" for dt, label in used if dt > 0)
+    return (f"the machine {busy:.0%} busy over {wall:.0f} s ({steal:.1%} stolen by the "
+            f"hypervisor); cores used: {names}")
+
+
 def _tesseract_sim_t(img, psm: str, out: str) -> float | None:
     from PIL import Image
 
@@ -327,8 +386,9 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
     sim s, lag in wall s, lag in wall s from the request)] while the server flies, shown,
     frames, viewer_fps, webgl (the renderer), the .rrd path, the load average, the server's
     last sim time (t_end) and its exit code at the watch's end (server_exit, None if it still
-    ran), and each reading's lag split into the panel's part and the viewer's (split,
-    lag_split)."""
+    ran), each reading's lag split into the panel's part and the viewer's (split,
+    lag_split), and the machine's CPU over the watch (cpu, cpu_summary: the processes still
+    running at its end)."""
     from playwright.sync_api import sync_playwright
 
     from tests.server_harness import ServerProcess
@@ -367,6 +427,7 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
                         break
                     page.wait_for_timeout(max(0.0, 2.0 - (time.time() - t0)) * 1000.0)
                 if box is not None:
+                    cpu0 = cpu_snapshot()
                     if join == "start":
                         srv.control("resume")
                     if capture == "page":
@@ -375,6 +436,7 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
                     else:
                         frames = screenshots(page, watch_s, every_s, tmp_path,
                                              prefix=scenario, clip=box)
+                    out["cpu"] = cpu_summary(cpu0, cpu_snapshot())
                 out["viewer_fps"] = page.evaluate("window.__frames") / (time.time() - t_open)
                 browser.close()
             clock.stop()
