@@ -230,8 +230,11 @@ def cpu_summary(before, after, top: int = 6) -> str:
     used = sorted(((t - p0.get(pid, (label, 0))[1], p0.get(pid, (label, 0))[0])
                    for pid, (label, t) in p1.items()), reverse=True)[:top]
     names = ", ".join(f"{label} {dt / hz / wall:.2f}" for dt, label in used if dt > 0)
+    gone = [pid for pid, (label, _t) in p0.items() if label.endswith("gpu-process")
+            and pid not in p1]
     return (f"the machine {busy:.0%} busy over {wall:.0f} s ({steal:.1%} stolen by the "
-            f"hypervisor); cores used: {names}")
+            f"hypervisor); cores used: {names}"
+            + (f"; chromium's GPU process {', '.join(gone)} ended during it" if gone else ""))
 
 
 def _tesseract_sim_t(img, psm: str, out: str) -> float | None:
@@ -317,6 +320,10 @@ def screenshots(page, seconds: float, every_s: float, out_dir, prefix: str = "sh
 # the compositor puts them on screen right after.
 PAGE_JS = """
 window.__frames = 0; window.__grab = null; window.__grabs = [];
+// a lost WebGL context (chromium's GPU process gone) stops the viewer's frames: say when
+window.__webgl_lost = [];
+document.addEventListener('webglcontextlost', () => window.__webgl_lost.push(Date.now() / 1000),
+                          true);
 const _raf = window.requestAnimationFrame.bind(window);
 window.requestAnimationFrame = (cb) => _raf((t) => {
   window.__frames++;
@@ -387,8 +394,9 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
     frames, viewer_fps, webgl (the renderer), the .rrd path, the load average, the server's
     last sim time (t_end) and its exit code at the watch's end (server_exit, None if it still
     ran), each reading's lag split into the panel's part and the viewer's (split,
-    lag_split), and the machine's CPU over the watch (cpu, cpu_summary: the processes still
-    running at its end)."""
+    lag_split), the machine's CPU over the watch (cpu, cpu_summary: the processes still
+    running at its end) and when, from opening the page, the page lost its WebGL context
+    (webgl_lost: chromium's GPU process ended; the viewer then draws no more)."""
     from playwright.sync_api import sync_playwright
 
     from tests.server_harness import ServerProcess
@@ -437,6 +445,7 @@ def watch_live(scenario: str, speed: float, watch_s: float, tmp_path, *, sim_id=
                         frames = screenshots(page, watch_s, every_s, tmp_path,
                                              prefix=scenario, clip=box)
                     out["cpu"] = cpu_summary(cpu0, cpu_snapshot())
+                    out["webgl_lost"] = [t - t_open for t in page.evaluate("window.__webgl_lost")]
                 out["viewer_fps"] = page.evaluate("window.__frames") / (time.time() - t_open)
                 browser.close()
             clock.stop()
