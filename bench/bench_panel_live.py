@@ -70,9 +70,7 @@ def main() -> None:
               f"({max(sim):.1f} s sim) over {len(lags)} readouts (goal <= 2 s); from the "
               f"request stamps median {statistics.median(low):.2f} s, max {max(low):.2f} s")
         print(web_viewer.split_summary(r["split"]))
-    print(r.get("cpu", "no CPU read"))
-    if r.get("webgl_lost"):
-        print(f"the page lost its WebGL context at {r['webgl_lost']} s after opening it")
+    print(web_viewer.machine_summary(r))
     print(f".rrd {size_mb:.2f} MB (goal <= 10 MB), "
           f"{'UNOPTIMIZED' if 'unoptimized' in stats else 'no unoptimized warning'}")
     print(f"load average before {r['load_before'][0]:.1f}, after "

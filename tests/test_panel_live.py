@@ -59,9 +59,7 @@ def _check(r, speed):
     wall = [lag[4] for lag in lags]
     sim = [lag[3] for lag in lags]
     over = [round(w, 2) for w in wall if w > LAG_WALL_S]
-    summary += "; " + web_viewer.split_summary(r["split"]) + "; " + r.get("cpu", "no CPU read")
-    if r.get("webgl_lost"):
-        summary += f"; the page lost its WebGL context at {r['webgl_lost']} s"
+    summary += "; " + web_viewer.split_summary(r["split"]) + "; " + web_viewer.machine_summary(r)
     # what the page showed is what the panel logged: each reading is one of its readouts
     assert len(r["split"]) >= 0.9 * len(lags), summary
     print(f"{summary}; lag wall median {statistics.median(wall):.2f} s, 90th percentile "

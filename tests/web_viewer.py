@@ -526,6 +526,15 @@ def split_summary(split) -> str:
             f"{max(viewer):.2f} s ({len(split)} readings matched)")
 
 
+def machine_summary(r) -> str:
+    """The machine over a watch (cpu_summary) and any lost WebGL context, for the callers'
+    summaries: whether the browser had the machine to itself, and whether it still drew."""
+    out = r.get("cpu", "no CPU read")
+    if r.get("webgl_lost"):
+        out += f"; the page lost its WebGL context at {r['webgl_lost']} s after opening it"
+    return out
+
+
 def split_misreads(shown, clock, speed: float):
     """(readings kept, readings that cannot be what the page showed): the viewer follows the
     newest data and the flight only goes forward, so the readout's sim time never goes back

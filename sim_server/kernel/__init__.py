@@ -93,14 +93,10 @@ _compiled: dict = {}
 
 
 # kernel functions numba inlines into their callers (its IR inlining: the callee's body in the
-# caller's, before LLVM): the glider's derivative, called four times a step, then keeps its
-# rates in registers and drops what a stage does not read (its aux tuple's construction, the
-# reference counts of its array arguments), about a fifth of a compiled Case III step
-# (bench/bench_steps.py). The boost's derivative, called five times a step with a tuple of 28
-# table arrays (a reference count taken and dropped on each per call), steps 1.7x as fast
-# inlined, for 3.5 s more of its first compile. The rigid body's and the 12-state's gained
-# 9-17 % for 6-7 s more each, and are left called. Inlining moves no arithmetic: the same
-# bits (docs/kernel.md).
+# caller's, before LLVM), so a derivative called several times a step keeps its rates in
+# registers and takes no reference counts on its array arguments; the others stay called,
+# because inlining them gained less than it cost in first compile. Inlining moves no
+# arithmetic: the same bits. What each gained and cost: docs/kernel.md.
 _INLINE = frozenset({("sim_server.dynamics.production", "production_terms"),
                      ("sim_server.boost.dynamics", "boost_terms")})
 
