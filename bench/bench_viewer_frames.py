@@ -1,7 +1,7 @@
 """How often the web viewer draws a live panel, and what a drawn frame costs (issue 17).
 
     python bench/bench_viewer_frames.py [--scenario case2] [--speed 5] [--window S]
-                                        [--viewport 1280x800] [--no-predict]
+                                        [--viewport 1280x800] [--no-predict] [--split-draws]
 
 A real `udoftt serve SCENARIO --speed SPEED --paused`, `udoftt panel --connect --web` on it and
 rerun's web viewer in Debian's headless chromium (llvmpipe, tests/web_viewer.py). Once the viewer
@@ -12,6 +12,13 @@ rasterized in software) and of its page process (the viewer's wasm) per wall sec
 frame, and, while flying, the spread of the
 intervals between frames. A frame in which nothing changed costs next to nothing; a frame
 drawn anew costs the whole page's rasterization (docs/panel.md, "Watching live in a browser").
+
+With `--split-draws`, two more flying windows, each with one kind of the page's WebGL draw
+calls made to do nothing (the picture is then wrong; only the cost is read): the indexed ones
+(`drawElementsInstanced`: egui's meshes, i.e. the viewer's whole user interface, text, plot
+lines and the views' frames) and the non-indexed ones (`drawArraysInstanced`: re_renderer's,
+the 2-D and 3-D views' contents and their composition into the page). That is how wgpu's
+WebGL backend issued them for rerun 0.41 here (every draw instanced; seen by logging the calls).
 """
 from __future__ import annotations
 
@@ -32,6 +39,16 @@ from bench.bench_panel_cpu import cpu_s  # noqa: E402
 FRAME_STAMPS_JS = """() => { window.__stamps = [];
   const f = (t) => { window.__stamps.push(t); requestAnimationFrame(f); };
   requestAnimationFrame(f); }"""
+
+
+# in the page, before the viewer's scripts: a draw call kind listed in window.__skip_draws does
+# nothing (--split-draws)
+SKIP_DRAWS_JS = """window.__skip_draws = [];
+for (const m of ['drawElementsInstanced', 'drawArraysInstanced']) {
+  const o = WebGL2RenderingContext.prototype[m];
+  WebGL2RenderingContext.prototype[m] = function (...a) {
+    if (window.__skip_draws.includes(m)) return; return o.apply(this, a); };
+}"""
 
 
 def chromium_cpu_s(kind: bytes) -> float:
@@ -70,6 +87,8 @@ def main() -> None:
     ap.add_argument("--window", type=float, default=20.0, help="wall seconds per window")
     ap.add_argument("--viewport", default="1280x800", help="WxH page pixels")
     ap.add_argument("--no-predict", action="store_true", help="the panel without its predictor")
+    ap.add_argument("--split-draws", action="store_true",
+                    help="also fly without egui's draws, then without re_renderer's")
     a = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
@@ -86,7 +105,8 @@ def main() -> None:
                 args.append("--no-predict")
             with web_viewer.web_panel(*args, live=True) as (url, _grpc_port):
                 with sync_playwright() as p:
-                    browser, page = web_viewer.launch_page(p, viewport)
+                    browser, page = web_viewer.launch_page(
+                        p, viewport, init_script=SKIP_DRAWS_JS if a.split_draws else None)
                     web_viewer.goto_viewer(page, url)
                     page.wait_for_selector("#the_canvas_id.visible", timeout=120_000)
                     time.sleep(10.0)                      # the viewer's own start settles
@@ -94,6 +114,13 @@ def main() -> None:
                     out = {"paused": window(page, a.window)}
                     srv.control("resume")
                     out["flying"] = window(page, a.window)
+                    if a.split_draws:
+                        for kind, name in (("drawElementsInstanced", "no egui"),
+                                           ("drawArraysInstanced", "no views")):
+                            page.evaluate(f"() => {{ window.__skip_draws = ['{kind}']; }}")
+                            out[name] = window(page, a.window)
+                        page.evaluate("() => { window.__skip_draws = []; }")
+                        out["flying again"] = window(page, a.window)
                     srv.control("pause")
                     time.sleep(2.0)
                     out["paused again"] = window(page, a.window)
